@@ -1,0 +1,50 @@
+"""The `horde` command line: one entry point, one sub-command per job.
+
+Each sub-command lives in its own module, which exposes ``register(subparsers)``
+(adding its parser and setting ``func``); this file only lists the modules, so
+that adding a command never means editing another command's code.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# Modules that provide sub-commands, in the order `horde --help` lists them.
+COMMAND_MODULES = [
+    "experiments.bench",
+    "experiments.play",
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="horde",
+        description=(
+            "neoRL agents on WaterWorld: run the paper's experiments (locally or on a Ray "
+            "cluster), plot and report them, inspect learners, benchmark the kernels."
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        rc = args.func(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except ValueError as exc:  # bad input: one clear line, no traceback
+        print(f"horde {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    return int(rc or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
