@@ -1,0 +1,387 @@
+"""Configuration of runs and experiments: two dataclasses, presets, overrides.
+
+One idea: an experiment's whole configuration is one flat, frozen dataclass
+(:class:`ExperimentConfig`) with a docstring on every field, and everything
+else is derived from it — the per-run :class:`RunConfig` handed to a worker,
+the CLI's ``--set key=value`` parser (values parsed against the declared field
+types, never ``eval``), the TOML loader and the ``--help`` text (the field
+docstrings, read from this source file).  Every check runs in
+:func:`validate` before any Ray work starts, and every error names the bad
+value and what is allowed.  Precedence when building a config: preset <
+``--config`` TOML file < explicit flags (``--runs`` ...) < ``--set``.
+"""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import re
+import sys
+import typing
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on 3.10 only
+    import tomli as tomllib
+
+# An agent name: Brownian motion, or one or more NRES maps joined by "+"
+# ("N7", "N3+N7+N23"); neorl-method.md, "The experiments".
+_AGENT_RE = re.compile(r"^(brownian|N[1-9]\d*(\+N[1-9]\d*)*)$")
+SCALES = ("area", "N", "1")
+
+# Fields of the game (envs.waterworld.params.GameParams) and of the agent
+# (horde.agents.AgentConfig), by their names in those classes.
+GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
+               "reward_win", "noop")
+AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything one run needs except its seed: game, agent, length.
+
+    Built by :meth:`ExperimentConfig.run_config`; picklable, so Ray can ship it
+    to a worker; the worker turns it into the game's and the agent's own
+    parameter objects with :meth:`game_params` and :meth:`agent_config`.
+    """
+
+    agent: str = "N7"
+    """Agent name: ``brownian``, ``N<k>`` or a ``+``-joined set of maps (``N3+N7+N23``)."""
+    steps: int = 150_000
+    """Time steps of the run (one action, one game step each)."""
+    alpha: float = 0.1
+    """Learning rate of every OVF learner (neorl-method.md default 0.1)."""
+    gamma: float = 0.9
+    """Discount of every learner (default 0.9)."""
+    terminate: bool = True
+    """Horde-style termination: a learner's episode ends when the agent enters its cell."""
+    scale: str = "area"
+    """Weight of a map of resolution N in the superposition: ``area`` = N², ``N`` = N, ``1``."""
+    epsilon: float = 0.0
+    """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
+    width: int = 250
+    """Board width in pixels (the paper's setting: 250)."""
+    height: int = 250
+    """Board height in pixels (250)."""
+    num_creeps: int = 8
+    """Creeps on the board (8)."""
+    fps: int = 50
+    """Frames per second; the time step is 1/fps seconds (50)."""
+    reward_good: float = 1.0
+    """Reward for catching a GOOD creep (+1)."""
+    reward_bad: float = -1.0
+    """Reward for catching a BAD creep (-1)."""
+    reward_win: float = 5.0
+    """Bonus when no GOOD creep is left and the board is dealt again (+5)."""
+    noop: bool = False
+    """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
+
+    def game_params(self):
+        """The game's ``envs.waterworld.params.GameParams`` for this run."""
+        from envs.waterworld.params import GameParams
+
+        return GameParams(**{k: getattr(self, k) for k in GAME_FIELDS})
+
+    def agent_config(self):
+        """The agent's ``horde.agents.AgentConfig`` for this run."""
+        from horde.agents import AgentConfig
+
+        return AgentConfig(name=self.agent, **{k: getattr(self, k) for k in AGENT_FIELDS})
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """An experiment: a list of agents, each run ``runs`` times for ``steps`` steps.
+
+    Flat on purpose: every field is reachable as ``--set NAME=VALUE`` and as a
+    top-level key of a TOML file.  Run i of agent A gets the seed
+    ``experiments.seeds.run_seed(seed, A, i)``.
+    """
+
+    name: str = "custom"
+    """Experiment name; also the default output directory ``results/<name>``."""
+    agents: tuple[str, ...] = ("N7",)
+    """Agents to run, comma-separated on the command line (``brownian,N10,N3+N7+N23``)."""
+    runs: int = 100
+    """Independent runs per agent, each from an agent with no experience."""
+    steps: int = 150_000
+    """Time steps per run."""
+    seed: int = 0
+    """Experiment seed S; run i of agent A uses a seed derived only from (S, A, i)."""
+    alpha: float = 0.1
+    """Learning rate of every OVF learner (neorl-method.md default 0.1)."""
+    gamma: float = 0.9
+    """Discount of every learner (default 0.9)."""
+    terminate: bool = True
+    """Horde-style termination: a learner's episode ends when the agent enters its cell."""
+    scale: str = "area"
+    """Weight of a map of resolution N in the superposition: ``area`` = N², ``N`` = N, ``1``."""
+    epsilon: float = 0.0
+    """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
+    width: int = 250
+    """Board width in pixels (the paper's setting: 250)."""
+    height: int = 250
+    """Board height in pixels (250)."""
+    num_creeps: int = 8
+    """Creeps on the board (8)."""
+    fps: int = 50
+    """Frames per second; the time step is 1/fps seconds (50)."""
+    reward_good: float = 1.0
+    """Reward for catching a GOOD creep (+1)."""
+    reward_bad: float = -1.0
+    """Reward for catching a BAD creep (-1)."""
+    reward_win: float = 5.0
+    """Bonus when no GOOD creep is left and the board is dealt again (+5)."""
+    noop: bool = False
+    """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
+
+    def run_config(self, agent: str) -> RunConfig:
+        """The configuration of one run of ``agent`` (all shared fields copied)."""
+        shared = {f.name: getattr(self, f.name) for f in fields(RunConfig) if f.name != "agent"}
+        return RunConfig(agent=agent, **shared)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (tuples become lists)."""
+        d = dataclasses.asdict(self)
+        d["agents"] = list(self.agents)
+        return d
+
+
+# Fields that choose which runs exist, not what any run computes: a results
+# directory may be extended along these (more runs, more agents) and resumed.
+EXTENT_FIELDS = ("name", "agents", "runs")
+
+PRESETS: dict[str, ExperimentConfig] = {
+    # Experiment 1 (neorl-method.md): single resolutions against Brownian motion.
+    "single-res": ExperimentConfig(
+        name="single-res", agents=("brownian", "N10", "N30", "N50", "N70", "N90")),
+    # Experiment 2: three single layers and their multi-resolution union.
+    "multi-res": ExperimentConfig(
+        name="multi-res", agents=("N3", "N7", "N23", "N3+N7+N23")),
+}
+
+
+# --------------------------------------------------------------------------- docs
+def field_docs(cls: type) -> dict[str, str]:
+    """The attribute docstrings of a dataclass, read from its source (``{}`` if unavailable)."""
+    try:
+        tree = ast.parse(inspect.getsource(cls))
+    except (OSError, TypeError):  # pragma: no cover - source not shipped
+        return {}
+    body = tree.body[0].body
+    docs: dict[str, str] = {}
+    for node, nxt in zip(body, body[1:]):
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+                and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)
+                and isinstance(nxt.value.value, str)):
+            docs[node.target.id] = " ".join(nxt.value.value.split())
+    return docs
+
+
+def describe_fields(cls: type = ExperimentConfig) -> str:
+    """One line per field: ``name (type, default): doc`` — used in ``--help``."""
+    docs = field_docs(cls)
+    lines = []
+    for f in fields(cls):
+        default = f.default
+        if isinstance(default, tuple):
+            default = ",".join(default)
+        lines.append(f"  {f.name} ({_type_name(cls, f)}, default {default}): {docs.get(f.name, '')}")
+    return "\n".join(lines)
+
+
+def _field_types(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _type_name(cls: type, f: dataclasses.Field) -> str:
+    t = _field_types(cls)[f.name]
+    return "list of str" if typing.get_origin(t) is tuple else t.__name__
+
+
+# --------------------------------------------------------------------------- parsing
+_TRUE = {"1", "true", "yes", "on"}
+_FALSE = {"0", "false", "no", "off"}
+
+
+def parse_value(key: str, text: str, cls: type = ExperimentConfig) -> Any:
+    """Parse the string ``text`` for field ``key`` against its declared type (no eval)."""
+    types = _field_types(cls)
+    if key not in types:
+        raise ValueError(f"unknown config key {key!r}; valid keys: {', '.join(types)}")
+    t = types[key]
+    s = text.strip()
+    if typing.get_origin(t) is tuple:
+        return tuple(a.strip() for a in s.split(",") if a.strip())
+    if t is bool:
+        if s.lower() in _TRUE:
+            return True
+        if s.lower() in _FALSE:
+            return False
+        raise ValueError(f"{key}={text!r}: expected a boolean (true/false, 1/0, yes/no)")
+    if t is int:
+        try:
+            return int(s)
+        except ValueError:
+            raise ValueError(f"{key}={text!r}: expected an integer") from None
+    if t is float:
+        try:
+            return float(s)
+        except ValueError:
+            raise ValueError(f"{key}={text!r}: expected a number") from None
+    return s
+
+
+def parse_set(items: list[str] | None, cls: type = ExperimentConfig) -> dict[str, Any]:
+    """``["alpha=0.05", "agents=N3,N7"]`` -> ``{"alpha": 0.05, "agents": ("N3", "N7")}``."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+        out[key.strip()] = parse_value(key.strip(), value, cls)
+    return out
+
+
+def _coerce(key: str, value: Any, cls: type = ExperimentConfig) -> Any:
+    """Check a TOML value against the field's declared type (TOML already typed it)."""
+    types = _field_types(cls)
+    if key not in types:
+        raise ValueError(f"unknown config key {key!r}; valid keys: {', '.join(types)}")
+    t = types[key]
+    if typing.get_origin(t) is tuple:
+        if isinstance(value, str):
+            return parse_value(key, value, cls)
+        if isinstance(value, list) and all(isinstance(v, str) for v in value):
+            return tuple(value)
+        raise ValueError(f"{key}={value!r}: expected a list of strings")
+    if t is bool:
+        if isinstance(value, bool):
+            return value
+        raise ValueError(f"{key}={value!r}: expected true or false")
+    if t is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise ValueError(f"{key}={value!r}: expected an integer")
+    if t is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        raise ValueError(f"{key}={value!r}: expected a number")
+    if isinstance(value, str):
+        return value
+    raise ValueError(f"{key}={value!r}: expected a string")
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Overrides from a TOML file: top-level keys are ExperimentConfig fields."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ValueError(f"config file {str(p)!r} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+    return {k: _coerce(k, v) for k, v in data.items()}
+
+
+def from_dict(data: Mapping[str, Any]) -> ExperimentConfig:
+    """An ExperimentConfig from a plain dict (e.g. a manifest), types checked."""
+    return ExperimentConfig(**{k: _coerce(k, v) for k, v in data.items()})
+
+
+def build_config(preset: str, toml_path: str | Path | None = None,
+                 overrides: Mapping[str, Any] | None = None,
+                 set_items: list[str] | None = None) -> ExperimentConfig:
+    """Preset < TOML file < explicit overrides < ``--set`` items; then :func:`validate`."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown experiment {preset!r}; choose one of: {', '.join(PRESETS)}")
+    cfg = PRESETS[preset]
+    if toml_path is not None:
+        cfg = replace(cfg, **load_toml(toml_path))
+    if overrides:
+        cfg = replace(cfg, **{k: _coerce(k, v) for k, v in overrides.items() if v is not None})
+    cfg = replace(cfg, **parse_set(set_items))
+    validate(cfg)
+    return cfg
+
+
+# --------------------------------------------------------------------------- validation
+def validate_agent_name(name: str) -> str:
+    """Return ``name`` if it is a valid agent name, else raise ValueError saying what is allowed."""
+    if not isinstance(name, str) or not _AGENT_RE.match(name):
+        raise ValueError(
+            f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. 'N7') "
+            f"or maps joined by '+' (e.g. 'N3+N7+N23')")
+    if name != "brownian":
+        ns = [int(p[1:]) for p in name.split("+")]
+        if len(set(ns)) != len(ns):
+            raise ValueError(f"agent {name!r} lists a map twice")
+    return name
+
+
+def agent_maps(name: str) -> list[int]:
+    """Resolutions of an agent's maps (``[]`` for Brownian motion)."""
+    validate_agent_name(name)
+    return [] if name == "brownian" else [int(p[1:]) for p in name.split("+")]
+
+
+def validate(cfg: ExperimentConfig) -> ExperimentConfig:
+    """Raise ValueError naming the first problem; return ``cfg`` unchanged if all is well."""
+    if not cfg.agents:
+        raise ValueError("agents is empty: name at least one agent (e.g. --agents N7)")
+    for a in cfg.agents:
+        validate_agent_name(a)
+    dup = sorted({a for a in cfg.agents if cfg.agents.count(a) > 1})
+    if dup:
+        raise ValueError(f"agents listed twice: {', '.join(dup)}")
+    if not re.match(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", cfg.name):
+        raise ValueError(f"name={cfg.name!r}: use letters, digits, '_', '.', '-'")
+    checks = [
+        ("runs", cfg.runs >= 1, "must be >= 1"),
+        ("steps", cfg.steps >= 1, "must be >= 1"),
+        ("seed", cfg.seed >= 0, "must be >= 0"),
+        ("alpha", 0.0 < cfg.alpha <= 1.0, "must be in (0, 1]"),
+        ("gamma", 0.0 <= cfg.gamma <= 1.0, "must be in [0, 1]"),
+        ("epsilon", 0.0 <= cfg.epsilon <= 1.0, "must be in [0, 1]"),
+        ("scale", cfg.scale in SCALES, f"must be one of {', '.join(SCALES)}"),
+        ("width", cfg.width >= 8, "must be >= 8 pixels"),
+        ("height", cfg.height >= 8, "must be >= 8 pixels"),
+        ("num_creeps", cfg.num_creeps >= 1, "must be >= 1"),
+        ("fps", cfg.fps >= 1, "must be >= 1"),
+    ]
+    for key, ok, allowed in checks:
+        if not ok:
+            raise ValueError(f"{key}={getattr(cfg, key)!r} {allowed}")
+    # Rewards are stored as int8 per step: they must be small integers.
+    for key in ("reward_good", "reward_bad", "reward_win"):
+        v = getattr(cfg, key)
+        if v != int(v) or abs(v) > 20:
+            raise ValueError(f"{key}={v!r}: rewards are stored as int8 per step, "
+                             f"so they must be integers in [-20, 20]")
+    return cfg
+
+
+def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
+                 ignore: tuple[str, ...] = EXTENT_FIELDS) -> list[str]:
+    """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines."""
+    out = []
+    for k in sorted(set(old) | set(new)):
+        if k in ignore:
+            continue
+        a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
+        if isinstance(a, list):
+            a = tuple(a)
+        if isinstance(b, list):
+            b = tuple(b)
+        if a != b:
+            out.append(f"{k}: {a!r} -> {b!r}")
+    return out
+
+
+def table_bytes(agent: str) -> int:
+    """Bytes of the agent's learner tables: per map N² states × 4 actions × N² learners × float32."""
+    return sum(n ** 4 * 4 * 4 for n in agent_maps(agent))

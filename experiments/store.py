@@ -1,0 +1,257 @@
+"""Results on disk: one ``.npz`` file per run, one ``manifest.json`` per directory.
+
+Layout of a results directory OUT::
+
+    OUT/manifest.json                 full ExperimentConfig + code version
+    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, ...
+    OUT/<agent>/run_<i>.agent.npz     the trained agent (only with --checkpoint; horde.checkpoint)
+
+The idea: a run's file appears all at once or not at all (written to a temp
+file in the same directory, then ``os.replace``), so a crash or Ctrl-C loses at
+most the runs in flight, and "is this run done?" is answered by loading the
+file, not by its existence.  Files are plain arrays, read with
+``np.load(allow_pickle=False)``; the manifest is JSON.  A directory belongs to
+one configuration: resuming it with different result-determining fields is
+refused, naming the fields that differ; adding runs or agents is allowed.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+
+from experiments.config import EXTENT_FIELDS, ExperimentConfig, diff_configs
+
+MANIFEST = "manifest.json"
+FORMAT_VERSION = 1
+RUN_KEYS = ("reward", "good", "bad", "resets", "seed", "seconds", "run", "agent", "steps")
+_RUN_RE = re.compile(r"^run_(\d+)\.npz$")
+
+
+def run_path(out: str | Path, agent: str, run: int) -> Path:
+    """``OUT/<agent>/run_<i>.npz``."""
+    return Path(out) / agent / f"run_{run}.npz"
+
+
+def agent_path(out: str | Path, agent: str, run: int) -> Path:
+    """``OUT/<agent>/run_<i>.agent.npz`` (the checkpoint written with --checkpoint)."""
+    return Path(out) / agent / f"run_{run}.agent.npz"
+
+
+@contextlib.contextmanager
+def atomic_path(final: str | Path, suffix: str = ".npz") -> Iterator[Path]:
+    """Yield a temp path next to ``final``; on success ``os.replace`` it onto ``final``.
+
+    The temp name ends in ``suffix`` (some writers append ``.npz`` otherwise)
+    and starts with a dot, so readers listing ``run_*.npz`` never see it.
+    """
+    final = Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=".tmp" + suffix)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, final)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good: int, bad: int,
+              resets: int, seed: int, seconds: float) -> Path:
+    """Write one run's results atomically; returns the final path."""
+    reward = np.asarray(reward)
+    if reward.dtype != np.int8 or reward.ndim != 1:
+        raise ValueError(f"reward must be int8[steps], got {reward.dtype}{list(reward.shape)}")
+    path = run_path(out, agent, run)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(
+                fh, reward=reward, good=np.int64(good), bad=np.int64(bad), resets=np.int64(resets),
+                seed=np.int64(seed), seconds=np.float64(seconds), run=np.int64(run),
+                agent=np.str_(agent), steps=np.int64(reward.shape[0]),
+                format_version=np.int64(FORMAT_VERSION))
+    return path
+
+
+def load_run(path: str | Path) -> dict[str, Any]:
+    """Load a run file (no pickle); scalars come back as Python numbers. Raises ValueError if unreadable."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in RUN_KEYS if k not in z.files]
+            if missing:
+                raise ValueError(f"{path}: missing arrays {missing}")
+            d = {k: z[k] for k in z.files}
+    except (OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise ValueError(f"{path}: unreadable run file ({exc})") from None
+    for k, v in list(d.items()):
+        if k != "reward" and v.ndim == 0:
+            d[k] = v.item()
+    return d
+
+
+def run_complete(out: str | Path, agent: str, run: int, steps: int, checkpoint: bool = False) -> bool:
+    """True iff the run's file loads, has ``steps`` rewards, and (with checkpoint) its agent file exists."""
+    path = run_path(out, agent, run)
+    if not path.is_file():
+        return False
+    try:
+        d = load_run(path)
+    except ValueError:
+        return False
+    if d["reward"].shape != (steps,) or d["reward"].dtype != np.int8:
+        return False
+    if checkpoint:
+        ap = agent_path(out, agent, run)
+        if not ap.is_file():
+            return False
+        try:
+            with np.load(ap, allow_pickle=False) as z:
+                z.files  # noqa: B018 - opening the zip directory is the check
+        except (OSError, zipfile.BadZipFile, ValueError):
+            return False
+    return True
+
+
+def list_runs(out: str | Path, agent: str) -> list[int]:
+    """Indices of the run files present for ``agent``, sorted (no loading)."""
+    d = Path(out) / agent
+    if not d.is_dir():
+        return []
+    return sorted(int(m.group(1)) for p in d.iterdir() if (m := _RUN_RE.match(p.name)))
+
+
+def list_agents(out: str | Path) -> list[str]:
+    """Agents with at least one run file, in manifest order first, then by name."""
+    out = Path(out)
+    present = [p.name for p in out.iterdir() if p.is_dir() and list_runs(out, p.name)] if out.is_dir() else []
+    order = []
+    try:
+        order = list(read_manifest(out)["config"]["agents"])
+    except (ValueError, KeyError):
+        pass
+    return [a for a in order if a in present] + sorted(a for a in present if a not in order)
+
+
+def load_agent(out: str | Path, agent: str) -> dict[str, np.ndarray]:
+    """All runs of one agent stacked: ``reward`` int8[R, T] and per-run vectors (good, bad, ...).
+
+    Runs whose length differs from the most common length are skipped (they
+    belong to no consistent experiment); unreadable files raise ValueError.
+    """
+    runs = list_runs(out, agent)
+    if not runs:
+        raise ValueError(f"no runs of agent {agent!r} in {out}")
+    loaded = [load_run(run_path(out, agent, i)) for i in runs]
+    lengths = [d["reward"].shape[0] for d in loaded]
+    steps = max(set(lengths), key=lengths.count)
+    loaded = [d for d in loaded if d["reward"].shape[0] == steps]
+    res = {"reward": np.stack([d["reward"] for d in loaded])}
+    for k in ("run", "good", "bad", "resets", "seed", "seconds"):
+        res[k] = np.array([d[k] for d in loaded])
+    return res
+
+
+# --------------------------------------------------------------------------- manifest
+def code_version() -> dict[str, Any]:
+    """Package version plus, when run from a git checkout, the commit and whether it is dirty."""
+    from importlib import metadata
+
+    try:
+        version = metadata.version("neorl-horde")
+    except metadata.PackageNotFoundError:  # pragma: no cover
+        version = "unknown"
+    info: dict[str, Any] = {"package": version}
+    here = Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                                text=True, timeout=5)
+        if commit.returncode == 0:
+            info["git_commit"] = commit.stdout.strip()
+            status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                                    cwd=here, capture_output=True, text=True, timeout=5)
+            info["git_dirty"] = bool(status.stdout.strip())
+    except (OSError, subprocess.SubprocessError):  # pragma: no cover - no git
+        pass
+    return info
+
+
+def read_manifest(out: str | Path) -> dict[str, Any]:
+    """The manifest of a results directory. Raises ValueError if absent or not JSON."""
+    p = Path(out) / MANIFEST
+    try:
+        return json.loads(p.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{out} has no {MANIFEST}: not a results directory") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p} is not valid JSON: {exc}") from None
+
+
+def _write_json(path: Path, data: Mapping[str, Any]) -> None:
+    with atomic_path(path, suffix=".json") as tmp:
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def prepare_dir(out: str | Path, cfg: ExperimentConfig) -> dict[str, Any]:
+    """Create or reopen OUT for ``cfg``; write the manifest; return it.
+
+    Refuses (ValueError) a directory whose manifest has different
+    result-determining fields, or that holds run files but no manifest.  The
+    manifest's extent (agents, runs) becomes the union of old and new.  Stale
+    temp files of killed writers are removed.
+    """
+    out = Path(out)
+    new = cfg.to_dict()
+    version = code_version()
+    if (out / MANIFEST).exists():
+        old = read_manifest(out)
+        old_cfg = old.get("config", {})
+        diffs = diff_configs(old_cfg, new)
+        if diffs:
+            raise ValueError(
+                f"{out} holds results of a different configuration; fields that differ "
+                f"(directory -> requested): {'; '.join(diffs)}. Use another --out or remove the directory.")
+        agents = list(old_cfg.get("agents", [])) + [a for a in cfg.agents if a not in old_cfg.get("agents", [])]
+        merged = dict(new, agents=agents, runs=max(int(old_cfg.get("runs", 0)), cfg.runs),
+                      name=old_cfg.get("name", cfg.name))
+        history = old.get("code_versions", [])
+        if version not in history:
+            history.append(version)
+        manifest = dict(old, config=merged, code_version=version, code_versions=history)
+    else:
+        if out.is_dir() and any(list_runs(out, p.name) for p in out.iterdir() if p.is_dir()):
+            raise ValueError(f"{out} holds run files but no {MANIFEST}: refusing to mix results; "
+                             f"use another --out")
+        manifest = {"format_version": FORMAT_VERSION, "config": new, "code_version": version,
+                    "code_versions": [version],
+                    "layout": "OUT/<agent>/run_<i>.npz (reward int8[steps], good, bad, resets, "
+                              "seed, seconds); OUT/<agent>/run_<i>.agent.npz with --checkpoint"}
+    out.mkdir(parents=True, exist_ok=True)
+    for d in out.iterdir():
+        if d.is_dir():
+            for tmp in d.glob(".run_*.tmp*"):
+                tmp.unlink(missing_ok=True)
+    _write_json(out / MANIFEST, manifest)
+    return manifest
+
+
+def manifest_config(out: str | Path) -> ExperimentConfig:
+    """The ExperimentConfig recorded in OUT's manifest."""
+    from experiments.config import from_dict
+
+    cfg = dict(read_manifest(out)["config"])
+    return from_dict({k: v for k, v in cfg.items() if k in ExperimentConfig.__dataclass_fields__})
+
+
+__all__ = ["run_path", "agent_path", "atomic_path", "write_run", "load_run", "run_complete",
+           "list_runs", "list_agents", "load_agent", "code_version", "read_manifest", "prepare_dir",
+           "manifest_config", "MANIFEST", "EXTENT_FIELDS"]
