@@ -1,0 +1,137 @@
+"""The arbiter: control by superposition of the learners' Q-vectors.
+
+The control problem is never learnt as such: the agent's action values are
+the weighted sum of the prediction learners aimed at the cells where the
+elements of interest (EoIs, the creeps) are (neorl-method.md, "Arbiter"):
+
+    Q_tot(s, a) = Σ_maps scale_N Σ_i w_i Q_N[s_N, a, cell_N(EoI_i)]
+
+with w_i the reward of the EoI's kind and scale_N = N² ("inversely
+proportional to the size of the receptive field", the paper), N or 1 as
+options.  The action is argmax_a Q_tot, ties broken uniformly at random with a
+draw from the agent's generator (a draw happens only when there is a tie),
+optional ε-greedy; NOOP is never chosen.  The sums are accumulated in float64
+(maps outer, EoIs inner), reading ``Q[s, :, k]`` of each map.  EoIs are passed
+as ``eois: float64[C, 3]`` rows ``(x, y, w)`` — the Gymnasium observation's
+creep block ``(x, y, kind)`` has exactly this shape.
+"""
+from __future__ import annotations
+
+from enum import Enum
+
+import numpy as np
+from numba import njit
+
+from horde.learners import NUM_THRUSTS
+from horde.nres import cell_of, cells_of
+
+
+class Scale(str, Enum):
+    """How a map's contribution is weighted in Q_tot."""
+
+    AREA = "area"  # N², the paper's choice: inverse of the receptive-field area
+    N = "n"  # N
+    ONE = "one"  # 1 (plain sum)
+
+    @classmethod
+    def parse(cls, value) -> "Scale":
+        if isinstance(value, Scale):
+            return value
+        try:
+            return cls(str(value).lower())
+        except ValueError:
+            raise ValueError(
+                f"scale={value!r} not allowed; choose one of {[s.value for s in cls]}"
+            ) from None
+
+    def factor(self, n: int) -> float:
+        return float(n * n) if self is Scale.AREA else float(n) if self is Scale.N else 1.0
+
+
+def map_scales(resolutions, scale) -> np.ndarray:
+    """float64[M]: scale_N for each map."""
+    s = Scale.parse(scale)
+    return np.array([s.factor(n) for n in resolutions], dtype=np.float64)
+
+
+@njit(cache=True)
+def q_total(q, qoff, ns, ex, ey, s, eois, scales, out):
+    """Q_tot(s, ·) into out: float64[4].
+
+    q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
+    ex, ey: float64 map extent; s: int64[M] the agent's cell in each map;
+    eois: float64[C, >=3] rows (x, y, w); scales: float64[M].
+    """
+    for a in range(NUM_THRUSTS):
+        out[a] = 0.0
+    C = eois.shape[0]
+    for m in range(ns.shape[0]):
+        n = ns[m]
+        K = n * n
+        r = qoff[m] + s[m] * NUM_THRUSTS * K  # row block Q[s, :, :]
+        acc0 = 0.0
+        acc1 = 0.0
+        acc2 = 0.0
+        acc3 = 0.0
+        for i in range(C):
+            k = cell_of(eois[i, 0], eois[i, 1], n, ex, ey)
+            w = eois[i, 2]
+            acc0 += w * q[r + k]
+            acc1 += w * q[r + K + k]
+            acc2 += w * q[r + 2 * K + k]
+            acc3 += w * q[r + 3 * K + k]
+        sc = scales[m]
+        out[0] += sc * acc0
+        out[1] += sc * acc1
+        out[2] += sc * acc2
+        out[3] += sc * acc3
+
+
+@njit(cache=True)
+def random_action(rng):
+    """A uniformly random thrust (Brownian-motion control): int64 in [0, 4)."""
+    return rng.integers(0, NUM_THRUSTS)
+
+
+@njit(cache=True)
+def select_action(qtot, epsilon, rng):
+    """argmax_a qtot[a] over the four thrusts, uniform random tie-break; ε-greedy.
+
+    qtot: float64[4].  With epsilon > 0, one uniform draw decides exploration
+    (then one more picks the thrust); ties cost one draw; otherwise no draw.
+    """
+    if epsilon > 0.0:
+        if rng.random() < epsilon:
+            return rng.integers(0, NUM_THRUSTS)
+    best = qtot[0]
+    best_a = 0
+    n_best = 1
+    for a in range(1, NUM_THRUSTS):
+        v = qtot[a]
+        if v > best:
+            best = v
+            best_a = a
+            n_best = 1
+        elif v == best:
+            n_best += 1
+    if n_best == 1:
+        return best_a
+    j = rng.integers(0, n_best)
+    for a in range(NUM_THRUSTS):
+        if qtot[a] == best:
+            if j == 0:
+                return a
+            j -= 1
+    return best_a  # unreachable
+
+
+@njit(cache=True)
+def act(q, qoff, ns, ex, ey, x, y, eois, scales, epsilon, rng, s, qtot):
+    """The neoRL agent's action at player position (x, y): int64 thrust.
+
+    Writes the agent's cells (s: int64[M]) and Q_tot (qtot: float64[4]) into
+    the given buffers, so the caller can learn from s without recomputing it.
+    """
+    cells_of(x, y, ns, ex, ey, s)
+    q_total(q, qoff, ns, ex, ey, s, eois, scales, qtot)
+    return select_action(qtot, epsilon, rng)

@@ -1,0 +1,136 @@
+"""The OVF learners of a set of maps as tables Q[s, a, k]; the compiled update.
+
+Every cell k of a map of resolution N owns one tabular Q-learner over the
+agent's cell s in that map and the four thrusts a; its cumulant is
+``c_k = [s' == k]`` (neorl-method.md, "Learners").  All N² learners of one map
+live in one float32 table ``Q[s, a, k]`` (state, thrust, target cell), laid out
+so that the slices one transition touches are contiguous: the update reads
+``Q[s', :, :]`` (4 rows of N² floats) and writes ``Q[s, a, :]`` (one row),
+with the inner loops running over the targets k, where they vectorise.
+All maps of an agent share ONE flat float32 buffer; map m occupies
+``q[qoff[m]:qoff[m + 1]]`` and is viewed (never copied) as
+``(N², 4, N²)``.  One compiled function, :func:`learn_maps`, updates every
+learner of every map from one body transition; it is the only place the
+learning rule is written, and both the fast loop and the API door call it.
+
+Arithmetic is float32 throughout, with no fast-math flags: the update is
+bit-for-bit the plain scalar rule ``Q_k(s,a) += α (y_k − Q_k(s,a))`` with
+``y_k = c_k + γ (1 − c_k) max_a' Q_k(s', a')`` evaluated in float32, which is
+what the tests check against a loop of scalar learners.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from horde.nres import cells_of
+
+NUM_THRUSTS = 4  # up, left, right, down; the neoRL agent never uses NOOP (paper)
+
+
+def table_offsets(resolutions) -> np.ndarray:
+    """int64[M + 1]: where each map's table starts in the flat buffer (in floats)."""
+    ns = np.asarray(resolutions, dtype=np.int64)
+    sizes = ns**4 * NUM_THRUSTS
+    off = np.zeros(len(ns) + 1, dtype=np.int64)
+    off[1:] = np.cumsum(sizes)
+    return off
+
+
+def allocate_tables(resolutions) -> np.ndarray:
+    """A zeroed flat float32 buffer for the tables of the given maps (Q starts at 0).
+
+    np.zeros takes fresh zero pages from the OS, so an N90 table (1.05 GB)
+    costs resident memory only where the learners have actually written.
+    """
+    return np.zeros(int(table_offsets(resolutions)[-1]), dtype=np.float32)
+
+
+def map_table(q: np.ndarray, qoff: np.ndarray, m: int, n: int) -> np.ndarray:
+    """View ``float32[N², 4, N²]`` = Q[s, a, k] of map m inside the flat buffer (no copy)."""
+    k = n * n
+    view = q[qoff[m] : qoff[m + 1]].reshape(k, NUM_THRUSTS, k)
+    assert np.shares_memory(view, q)
+    return view
+
+
+def learner_table(q: np.ndarray, qoff: np.ndarray, m: int, n: int, k: int) -> np.ndarray:
+    """View ``float32[N², 4]`` = Q_k[s, a] of the single learner k of map m (strided, no copy)."""
+    return map_table(q, qoff, m, n)[:, :, k]
+
+
+@njit(cache=True)
+def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
+    """Update all learners of one map from one transition (s_tm1, a_tm1, s_t).
+
+    q: float32[...] flat buffer; the map's table ``Q[s, a, k]`` (float32[K, 4, K],
+    K = num_cells) starts at ``q[base]``.  s_tm1, s_t: int64 cells of the agent
+    before / after the move; a_tm1: int64 thrust.  alpha, gamma: float32;
+    terminate: bool (Horde-style termination on arrival, neorl-method.md).
+    y: float32[>= K] scratch for the targets (no allocation per step).
+
+    For every learner k:  q_t = max_a' Q[s_t, a', k];  c_t = [k == s_t];
+    y_k = c_t + γ (1 − c_t) q_t  (terminate)  or  c_t + γ q_t  (no termination);
+    Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
+    """
+    K = num_cells
+    r = base + s_t * NUM_THRUSTS * K
+    # Rows Q[s_t, a', :] for the four a'; slicing makes views (no allocation)
+    # and lets LLVM see unit-stride loops over k.
+    q0 = q[r : r + K]
+    q1 = q[r + K : r + 2 * K]
+    q2 = q[r + 2 * K : r + 3 * K]
+    q3 = q[r + 3 * K : r + 4 * K]
+    yk = y[:K]
+    # Pass 1: targets of the learners with c_k = 0: y_k = γ max_a' Q[s_t, a', k].
+    # Written to a scratch row rather than fused with pass 2, because when
+    # s_tm1 == s_t the written row is one of the rows read, which would stop
+    # the loop from vectorising.  max folds the 4 actions into one pass.
+    for k in range(K):
+        m = q0[k]
+        v = q1[k]
+        if v > m:
+            m = v
+        v = q2[k]
+        if v > m:
+            m = v
+        v = q3[k]
+        if v > m:
+            m = v
+        yk[k] = gamma * m
+    # The one learner whose cell was entered: c = 1.
+    one = np.float32(1.0)
+    if terminate:
+        yk[s_t] = one  # 1 + γ·0·max: its episode ends on arrival
+    else:
+        yk[s_t] = one + yk[s_t]
+    # Pass 2: Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
+    w0 = base + (s_tm1 * NUM_THRUSTS + a_tm1) * K
+    w = q[w0 : w0 + K]
+    for k in range(K):
+        w[k] += alpha * (yk[k] - w[k])
+
+
+@njit(cache=True)
+def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
+    """Update every learner of every map from one body transition.
+
+    q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
+    s_tm1, s_t: int64[M] the agent's cells in each map before / after;
+    a_tm1: int64 thrust; alpha, gamma: float32; terminate: bool;
+    y: float32[>= max N²] scratch.
+    """
+    for m in range(ns.shape[0]):
+        n = ns[m]
+        update_map(q, qoff[m], n * n, s_tm1[m], a_tm1, s_t[m], alpha, gamma, terminate, y)
+
+
+@njit(cache=True)
+def learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a_tm1, x_t, y_t, s_t, alpha, gamma,
+                         terminate, y):
+    """learn_maps with s_t computed from the post-move position (x_t, y_t).
+
+    s_t: int64[M] is written (the new cells) so the caller can reuse them.
+    """
+    cells_of(x_t, y_t, ns, ex, ey, s_t)
+    learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y)
