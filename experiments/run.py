@@ -1,0 +1,167 @@
+"""One run, the fast door: a single compiled loop over all steps of game + agent.
+
+``run(game_params, agent_config, steps, seed)`` is a picklable pure function
+of its arguments (docs/contracts.md): it builds the game state and the agent,
+then hands everything to one numba loop that composes the game's kernels
+(``envs.waterworld.core.game_step`` / ``deal_board``) with the agent's
+(``horde.arbiter.act``, ``horde.learners.learn_from_positions``,
+``horde.arbiter.random_action``).  These are the very functions the
+Gymnasium env and ``NeoRLAgent.act`` / ``learn`` call one step at a time, with
+the same generators — game: ``Generator(PCG64(seed))``, agent:
+``horde.agents.agent_generator(seed)`` — so the fast door and the API door
+give bit-identical reward traces.  Per step the loop lets the agent choose
+from the player's cell and the creeps, plays the step, lets every learner learn
+from the body transition (none on a dead board, status 2; s' is the post-move
+position, read before the board is dealt anew), and deals a new board when the
+game is over, as the paper restarts it.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
+from envs.waterworld.params import GameParams
+from horde.agents import AgentConfig, BrownianAgent, make_agent
+from horde.arbiter import act, random_action
+from horde.learners import learn_from_positions
+
+
+@dataclass
+class RunResult:
+    """What one run produced (docs/contracts.md)."""
+
+    reward: np.ndarray
+    """int8[steps]: the reward of each step (captures ±1 each, +5 for a win)."""
+    good: int
+    """GOOD creeps captured."""
+    bad: int
+    """BAD creeps captured."""
+    resets: int
+    """Boards dealt anew during the run (wins, plus the rare boards dealt without GOOD creeps)."""
+    seconds: float
+    """Wall time of the compiled loop (compilation excluded)."""
+    agent: object | None = None
+    """The trained agent when ``keep_agent=True``, else None."""
+
+
+@njit(cache=True)
+def _fill_eois(creeps, w_good, w_bad, eois):
+    """eois[i] = (x, y, w) of creep i, w = the reward of its kind (the arbiter's weights)."""
+    for i in range(creeps.shape[0]):
+        eois[i, 0] = creeps[i, CX]
+        eois[i, 1] = creeps[i, CY]
+        eois[i, 2] = w_good if creeps[i, CKIND] > 0.0 else w_bad
+
+
+@njit(cache=True)
+def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, qoff, ns, ex, ey,
+             scales, epsilon, alpha, gamma, terminate, w_good, w_bad, eois, s_tm1, s_t, y, qtot,
+             rewards):
+    """Play ``steps`` steps; returns (good, bad, resets, transitions).
+
+    kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
+    (dealt already); brownian: bool (then the table arguments are unused);
+    q: float32[total], qoff: int64[M + 1], ns: int64[M], scales: float64[M];
+    alpha, gamma: float32; eois: float64[C, 3], s_tm1, s_t: int64[M],
+    y: float32[max N²], qtot: float64[4] scratch; rewards: int8[steps] out.
+    """
+    good = 0
+    bad = 0
+    resets = 0
+    transitions = 0
+    for t in range(steps):
+        if brownian:
+            a = random_action(agent_rng)
+        else:
+            _fill_eois(creeps, w_good, w_bad, eois)
+            # writes s_tm1: the agent's cells before the move
+            a = act(q, qoff, ns, ex, ey, player[0], player[1], eois, scales, epsilon, agent_rng,
+                    s_tm1, qtot)
+        reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
+        if status != DEAD_BOARD:
+            transitions += 1
+            if not brownian:
+                # s' is the post-move position, before any new deal (neorl-method.md)
+                learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a, player[0], player[1], s_t,
+                                     alpha, gamma, terminate, y)
+        if status != PLAY_ON:
+            resets += 1
+            deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
+        rewards[t] = np.int8(reward)
+        good += g
+        bad += b
+    return good, bad, resets, transitions
+
+
+def _check_int8_rewards(p: GameParams) -> None:
+    vals = (p.reward_good, p.reward_bad, p.reward_win)
+    if any(float(v) != int(v) for v in vals):
+        raise ValueError(f"run() records rewards as int8: rewards must be integers, got {vals}")
+    worst = p.num_creeps * max(abs(p.reward_good), abs(p.reward_bad)) + abs(p.reward_win)
+    if worst > 127:
+        raise ValueError(f"run() records rewards as int8: one step could pay up to {worst} "
+                         "(num_creeps * |capture reward| + |win|), more than 127")
+
+
+def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
+        keep_agent: bool = False) -> RunResult:
+    """One run of ``steps`` steps from an agent with no experience; see the module docstring."""
+    if not isinstance(game_params, GameParams):
+        raise ValueError(f"game_params must be a GameParams, got {type(game_params).__name__}")
+    if isinstance(agent_config, str):
+        agent_config = AgentConfig(name=agent_config)
+    if not isinstance(agent_config, AgentConfig):
+        raise ValueError(f"agent_config must be an AgentConfig, got {type(agent_config).__name__}")
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise ValueError(f"steps must be an int >= 0, got {steps!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
+    if game_params.noop:
+        raise ValueError("the agents use the four thrusts only: run with noop=False")
+    _check_int8_rewards(game_params)
+    steps = int(steps)
+
+    kp = game_params.kernel_params()
+    game_rng = np.random.Generator(np.random.PCG64(int(seed)))  # == Gymnasium's reset(seed=seed)
+    player = np.zeros(4, dtype=np.float64)
+    creeps = np.zeros((game_params.num_creeps, 7), dtype=np.float64)
+    deal_board(kp, player, creeps, game_rng)
+
+    agent = make_agent(agent_config, game_params.extent, int(seed),
+                       eoi_weights=(game_params.reward_good, game_params.reward_bad))
+    ex, ey = (float(v) for v in game_params.extent)
+    eois = np.zeros((game_params.num_creeps, 3), dtype=np.float64)
+    qtot = np.zeros(4, dtype=np.float64)
+    if isinstance(agent, BrownianAgent):
+        brownian = True
+        q = np.zeros(0, dtype=np.float32)
+        qoff = np.zeros(1, dtype=np.int64)
+        ns = np.zeros(0, dtype=np.int64)
+        scales = np.zeros(0, dtype=np.float64)
+        s_tm1 = np.zeros(0, dtype=np.int64)
+        s_t = np.zeros(0, dtype=np.int64)
+        y = np.zeros(1, dtype=np.float32)
+        alpha, gamma, terminate, epsilon = np.float32(0.1), np.float32(0.9), True, 0.0
+    else:
+        brownian = False
+        q, qoff, ns, scales = agent.q, agent.qoff, agent.ns, agent.scales
+        s_tm1, s_t, y = agent._s, agent._s_t, agent._y
+        alpha, gamma = agent.alpha32, agent.gamma32
+        terminate, epsilon = agent.config.terminate, float(agent.config.epsilon)
+    rewards = np.zeros(steps, dtype=np.int8)
+
+    args = (kp, player, creeps, game_rng)
+    rest = (brownian, agent.rng, q, qoff, ns, ex, ey, scales, epsilon, alpha, gamma, terminate,
+            float(game_params.reward_good), float(game_params.reward_bad), eois, s_tm1, s_t, y,
+            qtot)
+    run_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
+    t0 = time.perf_counter()
+    good, bad, resets, transitions = run_loop(*args, steps, *rest, rewards)
+    seconds = time.perf_counter() - t0
+    agent.steps += int(transitions)
+    return RunResult(reward=rewards, good=int(good), bad=int(bad), resets=int(resets),
+                     seconds=seconds, agent=agent if keep_agent else None)
