@@ -12,6 +12,7 @@ import sys
 
 # Modules that provide sub-commands, in the order `horde --help` lists them.
 COMMAND_MODULES = [
+    "experiments.batch",
     "experiments.bench",
     "experiments.play",
 ]

@@ -30,7 +30,7 @@ else:  # pragma: no cover - exercised on 3.10 only
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
 # ("N7", "N3+N7+N23"); neorl-method.md, "The experiments".
 _AGENT_RE = re.compile(r"^(brownian|N[1-9]\d*(\+N[1-9]\d*)*)$")
-SCALES = ("area", "N", "1")
+SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
 # (horde.agents.AgentConfig), by their names in those classes.
@@ -59,7 +59,7 @@ class RunConfig:
     terminate: bool = True
     """Horde-style termination: a learner's episode ends when the agent enters its cell."""
     scale: str = "area"
-    """Weight of a map of resolution N in the superposition: ``area`` = N², ``N`` = N, ``1``."""
+    """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
     width: int = 250
@@ -118,7 +118,7 @@ class ExperimentConfig:
     terminate: bool = True
     """Horde-style termination: a learner's episode ends when the agent enters its cell."""
     scale: str = "area"
-    """Weight of a map of resolution N in the superposition: ``area`` = N², ``N`` = N, ``1``."""
+    """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
     width: int = 250
@@ -305,6 +305,7 @@ def build_config(preset: str, toml_path: str | Path | None = None,
     if overrides:
         cfg = replace(cfg, **{k: _coerce(k, v) for k, v in overrides.items() if v is not None})
     cfg = replace(cfg, **parse_set(set_items))
+    cfg = replace(cfg, scale=cfg.scale.lower())
     validate(cfg)
     return cfg
 
@@ -359,9 +360,27 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     # Rewards are stored as int8 per step: they must be small integers.
     for key in ("reward_good", "reward_bad", "reward_win"):
         v = getattr(cfg, key)
-        if v != int(v) or abs(v) > 20:
+        if v != int(v):
             raise ValueError(f"{key}={v!r}: rewards are stored as int8 per step, "
-                             f"so they must be integers in [-20, 20]")
+                             f"so they must be integers")
+    worst = cfg.num_creeps * max(abs(cfg.reward_good), abs(cfg.reward_bad)) + abs(cfg.reward_win)
+    if worst > 127:
+        raise ValueError(f"one step could pay up to {worst:g} (num_creeps * |capture reward| + "
+                         f"|reward_win|): more than int8 holds (127)")
+    if cfg.noop:
+        raise ValueError("noop=True: the agents use the four thrusts only (neorl-method.md); "
+                         "runs need noop=false")
+    # The game's and the agent's own checks, so nothing fails later inside a worker.
+    rc = cfg.run_config(cfg.agents[0])
+    try:
+        rc.game_params()
+    except ImportError:  # pragma: no cover - game package absent
+        pass
+    for a in cfg.agents:
+        try:
+            replace(rc, agent=a).agent_config()
+        except ImportError:  # pragma: no cover - method package absent
+            break
     return cfg
 
 

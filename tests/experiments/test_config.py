@@ -31,8 +31,8 @@ def test_run_config_copies_shared_fields():
 
 
 def test_set_parses_against_types():
-    got = C.parse_set(["alpha=0.05", "runs=7", "terminate=false", "agents=N3, N7", "scale=N", "steps=1_000"])
-    assert got == {"alpha": 0.05, "runs": 7, "terminate": False, "agents": ("N3", "N7"), "scale": "N",
+    got = C.parse_set(["alpha=0.05", "runs=7", "terminate=false", "agents=N3, N7", "scale=n", "steps=1_000"])
+    assert got == {"alpha": 0.05, "runs": 7, "terminate": False, "agents": ("N3", "N7"), "scale": "n",
                    "steps": 1000}
     assert type(got["runs"]) is int
 
@@ -62,6 +62,9 @@ def test_bad_set_items_name_the_problem(item, words):
     ({"gamma": 1.5}, ["gamma"]),
     ({"scale": "log"}, ["scale", "area"]),
     ({"reward_win": 5.5}, ["reward_win", "int8"]),
+    ({"num_creeps": 130}, ["127"]),
+    ({"noop": True}, ["noop", "four thrusts"]),
+    ({"width": 10}, ["width"]),
 ])
 def test_validation_names_the_problem(over, words):
     with pytest.raises(ValueError) as e:

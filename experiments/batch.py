@@ -1,0 +1,372 @@
+"""Experiments as resumable batch jobs: one Ray task per (agent, run), results on disk.
+
+The idea: a run is the plain function :func:`execute_run` — run the fast loop
+(``experiments.run.run``) with the seed derived from (experiment seed, agent,
+run index), write ``OUT/<agent>/run_<i>.npz`` atomically, return a few numbers
+— and Ray only maps it over the runs that are not on disk yet.  So any subset
+of runs, on any number of workers, in any order, resumed any number of times,
+leaves the same files.  Tasks declare the memory of their learner tables so
+Ray never runs more big (N90: 1.05 GB) runs at once than fit; crashes are
+retried (``max_retries``), application errors a couple of times
+(``retry_exceptions``), and runs that still fail are named at the end and make
+the command exit nonzero.
+
+Ray is imported lazily, only by the driver, so ``horde --help`` stays fast.
+Locally the driver always starts a fresh instance (``address="local"``): it
+never joins a cluster found through ``RAY_ADDRESS`` or a stale instance left
+by a killed job.  ``--address`` joins an existing cluster on purpose.
+
+On a cluster (``pip install 'neorl-horde[cluster]'`` for Ray Jobs)::
+
+    ray job submit --address http://HEAD:8265 --working-dir . -- \\
+        horde run single-res --address auto --out /shared/results/single-res
+
+Workers write the result files themselves, so OUT must be a filesystem that
+every node sees (NFS, a mounted bucket); the manifest is written by the driver.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from experiments import store
+from experiments.config import (PRESETS, ExperimentConfig, RunConfig, build_config, describe_fields,
+                                table_bytes, validate)
+from experiments.seeds import run_seed
+
+# Memory a worker needs besides the learner tables: interpreter, numpy, numba,
+# compiled kernels, the reward trace, compression buffers.
+WORKER_OVERHEAD_BYTES = 400 * 2 ** 20
+OBJECT_STORE_BYTES = 256 * 2 ** 20  # tasks return a few numbers: a small store is plenty
+# Retries of a task: worker crashes and OOM kills (max_retries) and, with
+# retry_exceptions, Python errors inside the run too: a couple, then it is reported.
+MAX_RETRIES = 2
+
+
+# --------------------------------------------------------------------------- one run
+def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
+                checkpoint: bool = False) -> dict[str, Any]:
+    """Run one (agent, run) and write its result file; return small metadata.
+
+    Idempotent: if the run is already complete on disk it is not run again
+    (a retried task or a duplicate submission costs nothing).
+    """
+    from experiments.run import run as fast_run
+
+    out_dir = Path(out_dir)
+    agent = run_config.agent
+    if not store.run_complete(out_dir, agent, run, run_config.steps, checkpoint):
+        result = fast_run(run_config.game_params(), run_config.agent_config(), run_config.steps, seed,
+                          keep_agent=checkpoint)
+        reward = np.asarray(result.reward)
+        if reward.dtype != np.int8:
+            reward = reward.astype(np.int8)
+        if checkpoint:
+            from horde import checkpoint as ckpt
+
+            with store.atomic_path(store.agent_path(out_dir, agent, run)) as tmp:
+                ckpt.save(result.agent, tmp)
+        store.write_run(out_dir, agent, run, reward=reward, good=int(result.good), bad=int(result.bad),
+                        resets=int(result.resets), seed=seed, seconds=float(result.seconds))
+    d = store.load_run(store.run_path(out_dir, agent, run))
+    return {"agent": agent, "run": run, "total": int(d["reward"].sum(dtype=np.int64)),
+            "seconds": float(d["seconds"]), "good": int(d["good"]), "bad": int(d["bad"])}
+
+
+def execute_runs(jobs: list[tuple[RunConfig, int, int]], out_dir: str | Path,
+                 checkpoint: bool = False) -> list[dict[str, Any]]:
+    """Several runs in one task (amortises task overhead for short runs); one file per run as always."""
+    return [execute_run(rc, i, s, out_dir, checkpoint) for rc, i, s in jobs]
+
+
+# --------------------------------------------------------------------------- planning
+@dataclass(frozen=True)
+class Task:
+    """A unit of Ray work: one or a few runs of one agent."""
+
+    agent: str
+    runs: tuple[int, ...]
+    memory: int
+    cost: float
+
+    @property
+    def label(self) -> str:
+        return ", ".join(f"{self.agent}/run_{i}" for i in self.runs)
+
+
+def run_cost(agent: str, steps: int) -> float:
+    """Rough seconds of one run (for ordering and batching only): game + per-map update of N² learners."""
+    from experiments.config import agent_maps
+
+    # Fitted on this 2-core machine: N7 0.10 s, N50 0.69 s, N90 3.7 s per 150,000 steps;
+    # the (1 + cells / 8000) term is the cache misses of tables beyond the caches.
+    cells = sum(n * n for n in agent_maps(agent))
+    return steps * (0.7e-6 + 1.5e-9 * cells * (1.0 + cells / 8000.0))
+
+
+def task_memory(agent: str) -> int:
+    """Bytes a task of ``agent`` declares to Ray: learner tables + worker overhead."""
+    return table_bytes(agent) + WORKER_OVERHEAD_BYTES
+
+
+def plan(cfg: ExperimentConfig, out: str | Path, checkpoint: bool = False,
+         min_task_seconds: float = 0.5) -> tuple[list[Task], int]:
+    """Tasks for the runs not complete on disk, costliest first; and the number of runs skipped.
+
+    Short runs are grouped (up to ``min_task_seconds`` of estimated work per
+    task) so that per-task overhead stays small; grouping never changes a
+    result, since each run's seed and file are its own.
+    """
+    tasks: list[Task] = []
+    skipped = 0
+    for agent in cfg.agents:
+        todo = [i for i in range(cfg.runs) if not store.run_complete(out, agent, i, cfg.steps, checkpoint)]
+        skipped += cfg.runs - len(todo)
+        cost = run_cost(agent, cfg.steps)
+        per_task = max(1, min(16, int(min_task_seconds / max(cost, 1e-9))))
+        for k in range(0, len(todo), per_task):
+            chunk = tuple(todo[k:k + per_task])
+            tasks.append(Task(agent, chunk, task_memory(agent), cost * len(chunk)))
+    tasks.sort(key=lambda t: (-t.cost, cfg.agents.index(t.agent), t.runs))
+    return tasks, skipped
+
+
+# --------------------------------------------------------------------------- Ray
+def init_ray(workers: int | None = None, address: str | None = None):
+    """Start a fresh local Ray instance sized for this machine, or join ``address``.
+
+    Returns the ``ray`` module and whether this call started Ray (and so
+    should shut it down).  An instance already initialised in this process
+    (tests, notebooks) is reused as is.
+    """
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    import logging
+
+    import ray
+
+    if ray.is_initialized():
+        return ray, False
+    common = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+    if address:
+        ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+    else:
+        ncpu = workers or os.cpu_count() or 1
+        ray.init(address="local", num_cpus=ncpu, object_store_memory=OBJECT_STORE_BYTES, **common)
+    return ray, True
+
+
+def _largest_node_memory(ray) -> float:
+    mem = [n.get("Resources", {}).get("memory", 0.0) for n in ray.nodes() if n.get("Alive")]
+    return max(mem) if mem else float("inf")
+
+
+def _short_error(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    tail = [ln for ln in text if ln.strip()][-1:] or [type(exc).__name__]
+    return f"{type(exc).__name__}: {tail[0].strip()}"[:300]
+
+
+@dataclass
+class Outcome:
+    """What a batch did: runs done now, skipped (already on disk), failed (name -> error)."""
+
+    out: Path
+    done: int = 0
+    skipped: int = 0
+    failed: dict[str, str] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | None = None,
+                   address: str | None = None, checkpoint: bool = False, progress: bool = True,
+                   min_task_seconds: float = 0.5, file=None) -> Outcome:
+    """Run every missing (agent, run) of ``cfg`` into ``out`` through Ray; see the module docstring.
+
+    ``workers`` caps the runs in flight (and sizes a local instance);
+    default: all CPUs of the instance.  Never raises for a failed run: the
+    failures are in the returned :class:`Outcome`.
+    """
+    from tqdm import tqdm
+
+    file = file or sys.stderr
+    t0 = time.perf_counter()
+    validate(cfg)
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers={workers}: must be >= 1")
+    out = Path(out)
+    store.prepare_dir(out, cfg)
+    tasks, skipped = plan(cfg, out, checkpoint, min_task_seconds)
+    outcome = Outcome(out=out, skipped=skipped)
+    if not tasks:
+        outcome.seconds = time.perf_counter() - t0
+        return outcome
+
+    ray, started = init_ray(workers, address)
+    try:
+        biggest = max(t.memory for t in tasks)
+        node_mem = _largest_node_memory(ray)
+        if biggest > node_mem:
+            big = max(tasks, key=lambda t: t.memory).agent
+            raise ValueError(
+                f"a run of {big} needs {biggest / 2**30:.2f} GiB but the largest Ray node offers "
+                f"{node_mem / 2**30:.2f} GiB of task memory")
+        window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        remote = ray.remote(execute_runs)
+        by_ref: dict[Any, Task] = {}
+        pending = list(reversed(tasks))  # pop() from the end = costliest first
+        total_runs = sum(len(t.runs) for t in tasks)
+        bar = tqdm(total=total_runs, unit="run", desc=cfg.name, disable=not progress, file=file,
+                   dynamic_ncols=True, smoothing=0.05)
+        try:
+            while pending or by_ref:
+                while pending and len(by_ref) < window:
+                    t = pending.pop()
+                    rc = cfg.run_config(t.agent)
+                    jobs = [(rc, i, run_seed(cfg.seed, t.agent, i)) for i in t.runs]
+                    ref = remote.options(num_cpus=1, memory=t.memory, max_retries=MAX_RETRIES,
+                                         retry_exceptions=True).remote(jobs, str(out), checkpoint)
+                    by_ref[ref] = t
+                ready, _ = ray.wait(list(by_ref), num_returns=1)
+                for ref in ready:
+                    t = by_ref.pop(ref)
+                    try:
+                        ray.get(ref)
+                        outcome.done += len(t.runs)
+                    except Exception as exc:  # noqa: BLE001 - every failure is reported by name
+                        for i in t.runs:
+                            if store.run_complete(out, t.agent, i, cfg.steps, checkpoint):
+                                outcome.done += 1
+                            else:
+                                outcome.failed[f"{t.agent}/run_{i}"] = _short_error(exc)
+                    bar.update(len(t.runs))
+                    bar.set_postfix_str(f"last {t.agent}, failed {len(outcome.failed)}")
+        except KeyboardInterrupt:
+            for ref in by_ref:
+                ray.cancel(ref, force=True)
+            raise
+        finally:
+            bar.close()
+    finally:
+        if started:
+            ray.shutdown()
+    outcome.seconds = time.perf_counter() - t0
+    return outcome
+
+
+# --------------------------------------------------------------------------- summary
+def summarize(out: str | Path, agents: Iterable[str] | None = None) -> list[dict[str, Any]]:
+    """Per agent on disk: runs, mean total reward and its 95% CI."""
+    from experiments.stats import mean_ci
+
+    rows = []
+    for agent in agents or store.list_agents(out):
+        if not store.list_runs(out, agent):
+            continue
+        r = store.load_agent(out, agent)["reward"]
+        totals = r.sum(axis=1, dtype=np.int64)
+        m, lo, hi = mean_ci(totals)
+        rows.append({"agent": agent, "runs": int(r.shape[0]), "steps": int(r.shape[1]),
+                     "total_mean": m, "total_ci95": [lo, hi]})
+    return rows
+
+
+def format_summary(rows: list[dict[str, Any]]) -> str:
+    def f(x):
+        return "nan" if not math.isfinite(x) else f"{x:.1f}"
+
+    width = max([len(r["agent"]) for r in rows] + [5])
+    lines = []
+    for r in rows:
+        lo, hi = r["total_ci95"]
+        lines.append(f"{r['agent']:<{width}}  runs {r['runs']:>4}  mean total reward {f(r['total_mean']):>9}"
+                     f"  95% CI [{f(lo)}, {f(hi)}]")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- CLI
+RUN_EPILOG = """\
+Results: OUT/<agent>/run_<i>.npz (reward int8 per step, good, bad, resets, seed,
+seconds) and OUT/manifest.json (full config, code version). Re-running the same
+command resumes: runs already on disk are skipped; more --runs or --agents extend
+the directory; a different configuration (e.g. other --steps) is refused.
+Run i of agent A uses a seed derived from (--seed, A, i) only, so results do not
+depend on --workers, completion order or resuming.
+
+Precedence: preset < --config TOML < --runs/--steps/--agents/--seed < --set.
+
+Ray: with no --address a fresh local instance is started (never one found via
+RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):
+  ray job submit --address http://HEAD:8265 --working-dir . -- \\
+      horde run single-res --address auto --out /shared/results/single-res
+OUT must then be on a filesystem every node sees.
+
+Config keys for --set KEY=VALUE and TOML files:
+""" + describe_fields()
+
+
+def add_config_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags shared by `horde run` and `horde reproduce`."""
+    p.add_argument("--workers", type=int, metavar="W",
+                   help="runs in flight at once (and CPUs of a local Ray instance); default: all CPUs")
+    p.add_argument("--address", metavar="ADDR",
+                   help="join this Ray cluster ('auto', 'HOST:6379', 'ray://...'); default: fresh local instance")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_items",
+                   help="override a config field (repeatable); keys are listed below")
+    p.add_argument("--config", metavar="FILE.toml", help="TOML file of config overrides (top-level keys)")
+    p.add_argument("--checkpoint", action="store_true",
+                   help="also save each run's trained agent as OUT/<agent>/run_<i>.agent.npz")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def config_from_args(experiment: str, args: argparse.Namespace) -> ExperimentConfig:
+    overrides = {"runs": args.runs, "steps": args.steps, "seed": args.seed,
+                 "agents": tuple(a.strip() for a in args.agents.split(",") if a.strip())
+                 if args.agents is not None else None}
+    return build_config(experiment, args.config, overrides, args.set_items)
+
+
+def report_outcome(outcome: Outcome, cfg: ExperimentConfig, file=None) -> int:
+    """Print the per-agent summary and failures; return the exit code (1 if any run failed)."""
+    file = file or sys.stdout
+    print(f"{cfg.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
+          f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}", file=file)
+    print(format_summary(summarize(outcome.out, cfg.agents)), file=file)
+    if outcome.failed:
+        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:", file=file)
+        for name, err in sorted(outcome.failed.items()):
+            print(f"  {name}: {err}", file=file)
+        return 1
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    cfg = config_from_args(args.experiment, args)
+    out = Path(args.out or Path("results") / cfg.name)
+    outcome = run_experiment(cfg, out, workers=args.workers, address=args.address,
+                             checkpoint=args.checkpoint, progress=not args.no_progress)
+    return report_outcome(outcome, cfg)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run", help="run an experiment (resumable Ray batch job)",
+        description="Run the paper's experiment EXPERIMENT: every agent x every run, one Ray task per "
+                    "run, results written to OUT as they finish.",
+        epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("experiment", choices=list(PRESETS), metavar="EXPERIMENT",
+                   help=f"preset: {', '.join(f'{k} ({len(v.agents)} agents)' for k, v in PRESETS.items())}")
+    p.add_argument("--runs", type=int, metavar="K", help="runs per agent (default 100)")
+    p.add_argument("--steps", type=int, metavar="T", help="time steps per run (default 150000)")
+    p.add_argument("--agents", metavar="A,B", help="comma-separated agents instead of the preset's")
+    p.add_argument("--seed", type=int, metavar="S", help="experiment seed (default 0)")
+    p.add_argument("--out", metavar="DIR", help="results directory (default results/<name>)")
+    add_config_arguments(p)
+    p.set_defaults(func=cmd_run)
