@@ -1,0 +1,303 @@
+"""WaterWorld's rules as small compiled kernels over explicit state arrays.
+
+One idea: the whole game is a pure function of (fixed parameters ``kp``, state
+arrays, action, random generator). The state is two float64 arrays that any caller
+can read, copy and set — ``player[4]`` and ``creeps[C, 7]`` — and the only source
+of randomness is the ``numpy.random.Generator`` handed in. The Gymnasium env, the
+PettingZoo env and the agents' fast loop all call these same kernels, so no rule
+is written twice. Every rule follows ../shared/waterworld-rules.md, which records
+how PLE executes the game; PLE's quirks are reproduced on purpose and marked.
+
+State layout (pixels, pixels per second):
+
+=========  =====================================================================
+player[0]  x, the centre of the player's capture box, in [0, W - 2r]
+player[1]  y, in [0, H - 2r]
+player[2]  vx, velocity after this step's decay
+player[3]  vy
+creeps[i]  x, y (in [r, W - r] x [r, H - r]), dir_x, dir_y (unit vector),
+           speed (pixels / s), jitter (in [0, 1)), kind (+1 GOOD, -1 BAD)
+=========  =====================================================================
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .params import (KP_DT, KP_HEIGHT, KP_R_BAD, KP_R_GOOD, KP_R_WIN, KP_RADIUS, KP_V0,
+                     KP_WIDTH)
+
+# Column of each creep attribute in ``creeps[C, 7]``.
+CX, CY, CDX, CDY, CSPEED, CJITTER, CKIND = range(7)
+CREEP_FIELDS = ("x", "y", "dir_x", "dir_y", "speed", "jitter", "kind")
+GOOD, BAD = 1.0, -1.0
+
+# Status returned by ``game_step``.
+PLAY_ON = 0
+"""The step was played and the board goes on."""
+WON = 1
+"""No GOOD creep is left after the captures: the board must be dealt anew."""
+DEAD_BOARD = 2
+"""The board was dealt without any GOOD creep: the step did nothing and paid 0."""
+
+ACTION_UP, ACTION_LEFT, ACTION_RIGHT, ACTION_DOWN, ACTION_NOOP = range(5)
+
+PLAYER_DECAY = 0.975  # PLE: velocity kept per step away from walls
+TINY_DIRECTION = 1e-200
+
+
+@njit(cache=True, inline="always")
+def round_half_away(v):
+    """Round to the nearest integer, halves away from zero (the capture boxes' centres)."""
+    if v >= 0.0:
+        return np.floor(v + 0.5)
+    return -np.floor(-v + 0.5)
+
+
+@njit(cache=True)  # a real call: rare, and keeps the hot loops small
+def spawn_creep(kp, player, creeps, i, rng):
+    """Deal creep ``i`` afresh: kind, position, direction, speed, jitter."""
+    r = kp[KP_RADIUS]
+    h = kp[KP_HEIGHT]
+    creeps[i, CKIND] = GOOD if rng.random() < 0.5 else BAD
+    lo = 1.5 * r
+    # PLE draws both coordinates in [1.5r, H - 1.5r]: the height for x too (quirk kept).
+    while True:
+        x = lo + (h - 2.0 * lo) * rng.random()
+        y = lo + (h - 2.0 * lo) * rng.random()
+        if math.sqrt((player[0] - x) * (player[0] - x) + (player[1] - y) * (player[1] - y)) >= 1.5:
+            break
+    creeps[i, CX] = x
+    creeps[i, CY] = y
+    dx = 1.0 if rng.random() < 0.5 else -1.0
+    dy = 1.0 if rng.random() < 0.5 else -1.0
+    norm = math.sqrt(dx * dx + dy * dy)
+    creeps[i, CDX] = dx / norm
+    creeps[i, CDY] = dy / norm
+    creeps[i, CSPEED] = rng.random() * kp[KP_V0]
+    creeps[i, CJITTER] = rng.random()
+
+
+@njit(cache=True)  # a real call: rare
+def deal_board(kp, player, creeps, rng):
+    """A fresh board: the player at the centre at rest, every creep dealt anew."""
+    player[0] = 0.5 * kp[KP_WIDTH]
+    player[1] = 0.5 * kp[KP_HEIGHT]
+    player[2] = 0.0
+    player[3] = 0.0
+    for i in range(creeps.shape[0]):
+        spawn_creep(kp, player, creeps, i, rng)
+
+
+@njit(cache=True, inline="always")
+def move_player(kp, player, action):
+    """Thrust, then move one step with PLE's walls and velocity decay."""
+    v0 = kp[KP_V0]
+    dt = kp[KP_DT]
+    r = kp[KP_RADIUS]
+    if action == ACTION_UP:
+        player[3] -= v0
+    elif action == ACTION_LEFT:
+        player[2] -= v0
+    elif action == ACTION_RIGHT:
+        player[2] += v0
+    elif action == ACTION_DOWN:
+        player[3] += v0
+    xmax = kp[KP_WIDTH] - 2.0 * r
+    ymax = kp[KP_HEIGHT] - 2.0 * r
+    nx = player[0] + player[2] * dt
+    if nx >= xmax:  # PLE: x uses >= ...
+        player[0] = xmax
+        player[2] = 0.0
+    elif nx < 0.0:
+        player[0] = 0.0
+        player[2] = 0.0
+    else:
+        player[0] = nx
+        player[2] *= PLAYER_DECAY
+    ny = player[1] + player[3] * dt
+    if ny > ymax:  # ... while y uses a strict > (PLE quirk kept)
+        player[1] = ymax
+        player[3] = 0.0
+    elif ny < 0.0:
+        player[1] = 0.0
+        player[3] = 0.0
+    else:
+        player[1] = ny
+        player[3] *= PLAYER_DECAY
+
+
+@njit(cache=True, inline="always")
+def captures(two_r, px, py, creeps, i):
+    """Whether the player's box (centre rounded to ``px, py``) overlaps creep ``i``'s."""
+    return (abs(px - round_half_away(creeps[i, CX])) < two_r
+            and abs(py - round_half_away(creeps[i, CY])) < two_r)
+
+
+@njit(cache=True, inline="always")
+def move_creeps(kp, creeps):
+    """Move every creep one step; bounce off the walls with the jitter kick, renormalise.
+
+    PLE renormalises the direction every step; an unchanged unit vector renormalised
+    is itself (up to the last bit), so only a direction that a bounce changed is
+    renormalised here: the same rule, without a square root and two divisions per
+    creep per step.
+    """
+    r = kp[KP_RADIUS]
+    dt = kp[KP_DT]
+    xmax = kp[KP_WIDTH] - r
+    ymax = kp[KP_HEIGHT] - r
+    for i in range(creeps.shape[0]):
+        x = creeps[i, CX]
+        y = creeps[i, CY]
+        ux = creeps[i, CDX]
+        uy = creeps[i, CDY]
+        step = creeps[i, CSPEED] * dt
+        dx = ux * step
+        dy = uy * step
+        bounced = False
+        if x + dx > xmax:
+            x = xmax
+            ux = -ux * (1.0 + 0.5 * creeps[i, CJITTER])
+            bounced = True
+        elif x + dx <= r:
+            x = r
+            ux = -ux * (1.0 + 0.5 * creeps[i, CJITTER])
+            bounced = True
+        else:
+            x = x + dx
+        if y + dy > ymax:
+            y = ymax
+            uy = -uy * (1.0 + 0.5 * creeps[i, CJITTER])
+            bounced = True
+        elif y + dy <= r:
+            y = r
+            uy = -uy * (1.0 + 0.5 * creeps[i, CJITTER])
+            bounced = True
+        else:
+            y = y + dy
+        creeps[i, CX] = x
+        creeps[i, CY] = y
+        if bounced:
+            norm = math.sqrt(ux * ux + uy * uy)
+            ux /= norm
+            uy /= norm
+            # PLE's jitter kicks shrink the component across the bounces towards zero,
+            # into subnormal floats that cost ~100x per operation. Below TINY_DIRECTION it
+            # moves the creep by far less than one ulp of its position (>= r px): zero it,
+            # positions stay bit-identical.
+            if abs(ux) < TINY_DIRECTION:
+                ux = 0.0
+            if abs(uy) < TINY_DIRECTION:
+                uy = 0.0
+            creeps[i, CDX] = ux
+            creeps[i, CDY] = uy
+
+
+@njit(cache=True, inline="always")
+def count_good(creeps):
+    n = 0
+    for i in range(creeps.shape[0]):
+        if creeps[i, CKIND] > 0.0:
+            n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
+def game_step(kp, player, creeps, action, rng):
+    """One step in PLE's order; returns ``(reward, n_good, n_bad, status)``.
+
+    1. thrust and move the player; 2. test captures against the creeps' positions
+    of the previous step; 3. replace each captured creep at once; 4. no GOOD creep
+    left after the replacements: the win bonus and status WON; 5. move the creeps.
+    With status WON or DEAD_BOARD the caller deals the board anew (``deal_board``),
+    after reading the player's post-move position if it needs the transition.
+    """
+    if count_good(creeps) == 0:
+        # A board dealt without GOOD creeps: PLE is over at once and pays 0 for the step.
+        return 0.0, 0, 0, DEAD_BOARD
+    move_player(kp, player, action)
+    reward = 0.0
+    n_good = 0
+    n_bad = 0
+    two_r = 2.0 * kp[KP_RADIUS]
+    px = round_half_away(player[0])
+    py = round_half_away(player[1])
+    for i in range(creeps.shape[0]):
+        if captures(two_r, px, py, creeps, i):
+            if creeps[i, CKIND] > 0.0:
+                n_good += 1
+                reward += kp[KP_R_GOOD]
+            else:
+                n_bad += 1
+                reward += kp[KP_R_BAD]
+            spawn_creep(kp, player, creeps, i, rng)
+    status = PLAY_ON
+    if count_good(creeps) == 0:
+        # Taking the last GOOD creep wins only when its replacement is BAD (PLE's order).
+        reward += kp[KP_R_WIN]
+        status = WON
+    move_creeps(kp, creeps)
+    return reward, n_good, n_bad, status
+
+
+@njit(cache=True, inline="always")
+def advance(kp, player, creeps, action, rng):
+    """``game_step`` and, when the board is over, a fresh deal (the paper's restart)."""
+    reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
+    if status != PLAY_ON:
+        deal_board(kp, player, creeps, rng)
+    return reward, n_good, n_bad, status
+
+
+@njit(cache=True, inline="always")
+def write_observation(player, creeps, out):
+    """Fill ``out[4 + 3C]`` with x, y, vx, vy, then x, y, kind of each creep (pixels)."""
+    for j in range(4):
+        out[j] = player[j]
+    for i in range(creeps.shape[0]):
+        out[4 + 3 * i] = creeps[i, CX]
+        out[5 + 3 * i] = creeps[i, CY]
+        out[6 + 3 * i] = creeps[i, CKIND]
+
+
+@njit(cache=True, inline="always")
+def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
+    """One step of the API door, in a single compiled call.
+
+    ``out_info`` (float64[4]) receives the post-move player x, y (the transition's
+    s', read before any new deal), n_good, n_bad. With ``continuing`` the board is
+    dealt anew after a win or a dead board; otherwise it is left as it ended.
+    """
+    reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
+    out_info[0] = player[0]
+    out_info[1] = player[1]
+    out_info[2] = n_good
+    out_info[3] = n_bad
+    if continuing and status != PLAY_ON:
+        deal_board(kp, player, creeps, rng)
+    write_observation(player, creeps, out_obs)
+    return reward, status
+
+
+@njit(cache=True, inline="always")
+def play_random(kp, player, creeps, steps, rng, num_actions):
+    """Game-only loop under uniformly random actions; returns (good, bad, resets, reward).
+
+    Used for the fidelity test against PLE's figures and for ``horde bench``.
+    """
+    good = 0
+    bad = 0
+    resets = 0
+    total = 0.0
+    for _ in range(steps):
+        action = int(rng.random() * num_actions)
+        reward, g, b, status = advance(kp, player, creeps, action, rng)
+        good += g
+        bad += b
+        total += reward
+        if status != PLAY_ON:
+            resets += 1
+    return good, bad, resets, total

@@ -1,0 +1,108 @@
+"""Fixed parameters of one WaterWorld game: a frozen dataclass, validated on construction.
+
+The defaults are the paper's setting (waterworld-rules.md, "the paper's setting"):
+a 250 x 250 board at a fixed 50 steps per second, 8 creeps, rewards +1 / -1 / +5 and
+the four thrust actions. Everything that changes while playing lives in the state
+arrays of :mod:`envs.waterworld.core`; nothing here ever changes.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# Index of each entry of the float64 vector that the compiled kernels receive.
+KP_WIDTH, KP_HEIGHT, KP_RADIUS, KP_V0, KP_DT, KP_R_GOOD, KP_R_BAD, KP_R_WIN = range(8)
+
+ACTION_NAMES = ("up", "left", "right", "down", "noop")
+"""Action i thrusts as named; 4 (NOOP) exists only with ``noop=True``."""
+
+
+def _check_int(name: str, value, lo: int, hi: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {value!r}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], got {value}")
+
+
+def _check_real(name: str, value) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value}")
+
+
+@dataclass(frozen=True)
+class GameParams:
+    """WaterWorld's fixed parameters (PLE's game, the paper's setting by default)."""
+
+    width: int = 250
+    """Board width W in pixels (the author's script: 250)."""
+    height: int = 250
+    """Board height H in pixels (the author's script: 250)."""
+    num_creeps: int = 8
+    """Creeps on the board at any time (the paper: 8)."""
+    fps: int = 50
+    """Steps per simulated second; dt = 1 / fps (the author's script: 50)."""
+    reward_good: float = 1.0
+    """Reward for capturing a GOOD creep (the paper: +1)."""
+    reward_bad: float = -1.0
+    """Reward for capturing a BAD creep (the paper: -1)."""
+    reward_win: float = 5.0
+    """Bonus when no GOOD creep is left after a step's captures (the paper: +5)."""
+    noop: bool = False
+    """Offer PLE's NOOP as action 4 (the paper's agent uses the four thrusts only)."""
+
+    def __post_init__(self) -> None:
+        _check_int("width", self.width, 32, 4096)
+        _check_int("height", self.height, 32, 4096)
+        _check_int("num_creeps", self.num_creeps, 1, 100)
+        _check_int("fps", self.fps, 1, 10_000)
+        for name in ("reward_good", "reward_bad", "reward_win"):
+            _check_real(name, getattr(self, name))
+        if not isinstance(self.noop, (bool, np.bool_)):
+            raise ValueError(f"noop must be True or False, got {self.noop!r}")
+
+    @property
+    def radius(self) -> int:
+        """r = round(0.047 W), Python's round (ties to even), as PLE computes it."""
+        return int(round(0.047 * self.width))
+
+    @property
+    def v0(self) -> float:
+        """Thrust per action and creeps' top speed: 0.25 W pixels per second."""
+        return 0.25 * self.width
+
+    @property
+    def dt(self) -> float:
+        """Seconds per step (PLE's fixed-step mode)."""
+        return 1.0 / self.fps
+
+    @property
+    def extent(self) -> tuple[float, float]:
+        """The square the player can occupy, [0, W - 2r] x [0, H - 2r]: the NRES frame."""
+        r = self.radius
+        return (float(self.width - 2 * r), float(self.height - 2 * r))
+
+    @property
+    def num_actions(self) -> int:
+        return 5 if self.noop else 4
+
+    @property
+    def obs_size(self) -> int:
+        """Length of the observation vector: x, y, vx, vy, then x, y, kind per creep."""
+        return 4 + 3 * self.num_creeps
+
+    def kernel_params(self) -> np.ndarray:
+        """float64[8] vector for the compiled kernels (indices ``KP_*``)."""
+        kp = np.empty(8, dtype=np.float64)
+        kp[KP_WIDTH] = self.width
+        kp[KP_HEIGHT] = self.height
+        kp[KP_RADIUS] = self.radius
+        kp[KP_V0] = self.v0
+        kp[KP_DT] = self.dt
+        kp[KP_R_GOOD] = self.reward_good
+        kp[KP_R_BAD] = self.reward_bad
+        kp[KP_R_WIN] = self.reward_win
+        return kp
