@@ -1,0 +1,176 @@
+"""Save and load an agent: its tables plus JSON metadata in one inspectable .npz.
+
+A checkpoint travels between people and clusters, so it is plain arrays and
+JSON, read with ``np.load(..., allow_pickle=False)`` and nothing else:
+``tables`` (the agent's flat float32 buffer, every map's ``Q[s, a, k]`` in map
+order, see horde.learners) and ``metadata`` (a JSON string: format, format
+version, package version, agent name and maps, hyper-parameters, extent, EoI
+weights, steps seen, the generator's state, and a CRC-32 of the tables).
+Anything else — a truncated download, flipped bytes, some other .npz — is
+refused with :class:`CheckpointError` (a ValueError) saying what is wrong.
+Nothing is written over an existing file unless ``overwrite=True``; the file
+is written to a temporary name next to the target and renamed into place, so
+an interrupted save never leaves a half checkpoint under the real name.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from horde import __version__
+from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent
+from horde.learners import table_offsets
+
+FORMAT = "horde-checkpoint"
+FORMAT_VERSION = 1
+_CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
+
+
+class CheckpointError(ValueError):
+    """A file that is not a valid horde checkpoint (truncated, corrupt, foreign, newer)."""
+
+
+def _crc32(a: np.ndarray) -> int:
+    crc = 0
+    flat = a.reshape(-1)
+    for i in range(0, flat.size, _CRC_CHUNK):
+        crc = zlib.crc32(memoryview(flat[i : i + _CRC_CHUNK]).cast("B"), crc)
+    return crc & 0xFFFFFFFF
+
+
+def metadata(agent) -> dict:
+    """The JSON metadata that save() writes for an agent."""
+    if isinstance(agent, NeoRLAgent):
+        maps = list(agent.resolutions)
+        extent = list(agent.extent)
+        weights = list(agent.eoi_weights)
+    elif isinstance(agent, BrownianAgent):
+        maps, extent, weights = [], None, None
+    else:
+        raise ValueError(f"cannot save a {type(agent).__name__}: expected NeoRLAgent or BrownianAgent")
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "package_version": __version__,
+        "agent": agent.config.to_dict(),
+        "maps": maps,
+        "extent": extent,
+        "eoi_weights": weights,
+        "steps": int(agent.steps),
+        "rng_state": agent.rng.bit_generator.state,
+        "table_layout": "flat float32; map m: Q[s, a, k] of shape (N^2, 4, N^2), C order",
+        "tables_crc32": None,
+    }
+
+
+def save(agent, path, overwrite: bool = False) -> Path:
+    """Write ``agent`` to ``path`` (a .npz); refuse an existing path unless overwrite=True."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    meta = metadata(agent)
+    q = agent.q if isinstance(agent, NeoRLAgent) else np.zeros(0, dtype=np.float32)
+    meta["tables_crc32"] = _crc32(q)
+    text = json.dumps(meta, sort_keys=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            # A file object keeps np.savez from appending ".npz"; uncompressed, so
+            # the tables stream out in chunks (no second 1 GB buffer for N90).
+            np.savez(f, tables=q, metadata=np.array(text))
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def _read(path: Path):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            names = set(z.files)
+            if names != {"tables", "metadata"}:
+                raise CheckpointError(f"{path}: not a horde checkpoint (arrays {sorted(names)}, "
+                                      "expected 'tables' and 'metadata')")
+            text = z["metadata"]
+            tables = z["tables"]
+    except CheckpointError:
+        raise
+    except FileNotFoundError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zlib.error) as exc:
+        raise CheckpointError(f"{path}: unreadable or corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+    if text.dtype.kind != "U" or text.shape != ():
+        raise CheckpointError(f"{path}: metadata is not a JSON string")
+    try:
+        meta = json.loads(str(text))
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"{path}: metadata is not valid JSON ({exc})") from None
+    return meta, tables
+
+
+def load(path):
+    """Read a checkpoint written by save(); returns a NeoRLAgent (or BrownianAgent).
+
+    The loaded agent holds the tables array read from the file (no further
+    copy) and continues its generator where the saved one stopped.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    meta, tables = _read(path)
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a horde checkpoint (format {meta.get('format') if isinstance(meta, dict) else None!r})")
+    version = meta.get("format_version")
+    if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
+        raise CheckpointError(f"{path}: checkpoint format version {version!r} not supported "
+                              f"(this horde {__version__} reads versions 1..{FORMAT_VERSION})")
+    try:
+        config = AgentConfig.from_dict(meta["agent"])
+        maps = tuple(int(n) for n in meta["maps"])
+        steps = int(meta["steps"])
+        crc = int(meta["tables_crc32"])
+        rng_state = meta["rng_state"]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
+    if tables.dtype != np.float32 or tables.ndim != 1:
+        raise CheckpointError(f"{path}: tables must be a flat float32 array, got "
+                              f"{tables.dtype}{list(tables.shape)}")
+    if maps != config.resolutions:
+        raise CheckpointError(f"{path}: maps {maps} disagree with agent name {config.name!r}")
+    expected = int(table_offsets(maps)[-1]) if maps else 0
+    if tables.size != expected:
+        raise CheckpointError(f"{path}: tables hold {tables.size} floats, {config.name} needs {expected}")
+    if _crc32(tables) != crc:
+        raise CheckpointError(f"{path}: tables do not match their checksum (corrupt file)")
+    rng = np.random.Generator(np.random.PCG64())
+    try:
+        rng.bit_generator.state = rng_state
+    except (TypeError, ValueError, KeyError) as exc:
+        raise CheckpointError(f"{path}: bad generator state ({exc})") from None
+    if config.is_brownian:
+        agent = BrownianAgent(rng=rng)
+    else:
+        try:
+            extent = tuple(float(v) for v in meta["extent"])
+            weights = tuple(float(v) for v in meta["eoi_weights"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
+        if not tables.flags.writeable:
+            tables = tables.copy()
+        agent = NeoRLAgent(maps, alpha=config.alpha, gamma=config.gamma,
+                           terminate=config.terminate, scale=config.scale,
+                           epsilon=config.epsilon, extent=extent, rng=rng,
+                           eoi_weights=weights, tables=tables)
+    agent.steps = steps
+    return agent
