@@ -1,0 +1,64 @@
+"""`horde play`: one agent plays WaterWorld through the Gymnasium door, step by step.
+
+The slow, visible door: every step goes through ``env.step`` and the agent's
+``act`` / ``learn`` (which call the very kernels of the fast loop), so what you
+watch here is what ``horde run`` computes, step for step, for the same seed.
+"""
+from __future__ import annotations
+
+import time
+
+from tqdm import tqdm
+
+
+def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
+         render_mode: str | None = None, grid: int | None = None, progress: bool = True) -> dict:
+    """Play ``steps`` steps; returns totals (reward, captures, resets, steps/s)."""
+    from envs.waterworld import WaterWorldEnv
+    from horde.agents import AgentConfig, make_agent
+
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1, got {steps}")
+    config = AgentConfig(name=agent_name)
+    env = WaterWorldEnv(render_mode=render_mode, grid=grid)
+    agent = make_agent(config, extent=env.params.extent, seed=seed)
+    obs, _ = env.reset(seed=seed)
+    total = good = bad = resets = 0
+    t0 = time.perf_counter()
+    for _ in tqdm(range(steps), disable=not progress, desc=f"play {config.name}", unit="step"):
+        action = agent.act(obs)
+        nxt, reward, terminated, truncated, info = env.step(action)
+        agent.learn(obs, action, nxt, info)
+        total += reward
+        good += info["captured_good"]
+        bad += info["captured_bad"]
+        resets += info["board_reset"]
+        obs = nxt
+    seconds = time.perf_counter() - t0
+    env.close()
+    return {"agent": config.name, "steps": steps, "seed": seed, "reward": total, "good": good,
+            "bad": bad, "resets": resets, "seconds": seconds, "steps_per_s": steps / seconds}
+
+
+def main(args) -> int:
+    r = play(args.agent, args.steps, args.seed, args.render, args.grid, progress=not args.quiet)
+    print(f"{r['agent']}: {r['steps']:,} steps, seed {r['seed']}: reward {r['reward']:+.0f} "
+          f"(GOOD {r['good']}, BAD {r['bad']}, board resets {r['resets']}), "
+          f"{r['steps_per_s']:,.0f} steps/s through env.step")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "play", help="play one agent through the Gymnasium env (optionally in a window)",
+        description="One agent plays WaterWorld step by step through the Gymnasium door; "
+                    "prints the reward, the captures and the speed.")
+    p.add_argument("--agent", default="brownian",
+                   help="brownian, N<k> or a +-joined set such as N3+N7+N23 (default brownian)")
+    p.add_argument("--steps", type=int, default=10_000, help="steps to play (default 10,000)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
+    p.add_argument("--render", choices=["human"], default=None,
+                   help="show the board in a matplotlib window")
+    p.add_argument("--grid", type=int, default=None, help="overlay an N x N place-cell grid")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
