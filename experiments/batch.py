@@ -72,8 +72,8 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
         if checkpoint:
             from horde import checkpoint as ckpt
 
-            with store.atomic_path(store.agent_path(out_dir, agent, run)) as tmp:
-                ckpt.save(result.agent, tmp)
+            # save() itself writes to a temp name and renames (atomic); a retried task overwrites.
+            ckpt.save(result.agent, store.agent_path(out_dir, agent, run), overwrite=True)
         store.write_run(out_dir, agent, run, reward=reward, good=int(result.good), bad=int(result.bad),
                         resets=int(result.resets), seed=seed, seconds=float(result.seconds))
     d = store.load_run(store.run_path(out_dir, agent, run))
@@ -358,8 +358,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "run", help="run an experiment (resumable Ray batch job)",
-        description="Run the paper's experiment EXPERIMENT: every agent x every run, one Ray task per "
-                    "run, results written to OUT as they finish.",
+        description="Run the paper's experiment EXPERIMENT: every agent x every run, one Ray task per\n"
+                    "run (short runs grouped), results written to OUT as they finish.",
         epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("experiment", choices=list(PRESETS), metavar="EXPERIMENT",
                    help=f"preset: {', '.join(f'{k} ({len(v.agents)} agents)' for k, v in PRESETS.items())}")

@@ -13,6 +13,9 @@ import sys
 # Modules that provide sub-commands, in the order `horde --help` lists them.
 COMMAND_MODULES = [
     "experiments.batch",
+    "experiments.reproduce",
+    "experiments.plots",
+    "experiments.report",
     "experiments.bench",
     "experiments.play",
 ]

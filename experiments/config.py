@@ -255,7 +255,7 @@ def _coerce(key: str, value: Any, cls: type = ExperimentConfig) -> Any:
     if typing.get_origin(t) is tuple:
         if isinstance(value, str):
             return parse_value(key, value, cls)
-        if isinstance(value, list) and all(isinstance(v, str) for v in value):
+        if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
             return tuple(value)
         raise ValueError(f"{key}={value!r}: expected a list of strings")
     if t is bool:

@@ -238,7 +238,8 @@ def prepare_dir(out: str | Path, cfg: ExperimentConfig) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     for d in out.iterdir():
         if d.is_dir():
-            for tmp in d.glob(".run_*.tmp*"):
+            # ours: .run_<i>.npz.<rand>.tmp.npz; horde.checkpoint's: run_<i>.agent.npz.<rand>.tmp
+            for tmp in [*d.glob(".run_*.tmp*"), *d.glob("run_*.agent.npz.*.tmp")]:
                 tmp.unlink(missing_ok=True)
     _write_json(out / MANIFEST, manifest)
     return manifest

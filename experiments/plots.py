@@ -1,0 +1,245 @@
+"""The paper's figures from saved results (matplotlib, Agg; PNG and PDF of each).
+
+- ``accumulated``: experiment 1 — accumulated reward over time per agent, the
+  mean over runs with a 95% confidence band (t-interval at each time point);
+- ``per_step``: experiment 2 — reward per time step averaged over runs,
+  smoothed by a moving average whose window is written on the figure, plus the
+  algebraic sum of the N3, N7 and N23 curves in grey when all three are there;
+- ``discretization``: a dealt board with an N5 place-cell grid over the
+  player's square, creeps coloured by kind, velocity arrows.
+
+Plots read ``OUT/<agent>/run_<i>.npz`` only; nothing is re-run.  Both
+experiment figures are drawn for whatever agents a directory holds, so one
+command serves either experiment and any custom one.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from experiments.stats import t975
+
+MAX_POINTS = 600  # points per curve; 150,000 steps are thinned to this many
+DEFAULT_WINDOW = 5000
+SUM_LAYERS = ("N3", "N7", "N23")
+# One colour per agent name, stable across figures.
+_COLOURS = {"brownian": "black", "N3": "tab:blue", "N7": "tab:orange", "N23": "tab:green",
+            "N3+N7+N23": "tab:red", "N10": "tab:blue", "N30": "tab:orange", "N50": "tab:green",
+            "N70": "tab:red", "N90": "tab:purple"}
+
+
+def _pyplot():
+    import matplotlib
+
+    if os.environ.get("MPLBACKEND", "").lower() not in ("agg", "pdf", "svg"):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, out_dir: Path, stem: str) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        p = out_dir / f"{stem}.{ext}"
+        fig.savefig(p, dpi=150, bbox_inches="tight")
+        paths.append(p)
+    _pyplot().close(fig)
+    return paths
+
+
+def _label(agent: str) -> str:
+    return "Brownian motion" if agent == "brownian" else agent
+
+
+def _thin(steps: int) -> np.ndarray:
+    """Indices of at most MAX_POINTS time points, always including the last step."""
+    idx = np.unique(np.linspace(0, steps - 1, min(steps, MAX_POINTS)).round().astype(np.int64))
+    return idx
+
+
+def accumulated_curves(reward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t, mean, low, high) of the accumulated reward over runs at thinned time points t (1-based)."""
+    idx = _thin(reward.shape[1])
+    cum = np.cumsum(reward, axis=1, dtype=np.int32)[:, idx].astype(np.float64)
+    mean = cum.mean(axis=0)
+    if reward.shape[0] > 1:
+        h = t975(reward.shape[0] - 1) * cum.std(axis=0, ddof=1) / np.sqrt(reward.shape[0])
+    else:
+        h = np.zeros_like(mean)
+    return idx + 1, mean, mean - h, mean + h
+
+
+def per_step_curve(reward: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """(t, smoothed mean reward per step): mean over runs, then a trailing moving average of ``window`` steps."""
+    mean = reward.mean(axis=0, dtype=np.float64)
+    window = max(1, min(window, mean.size))
+    c = np.concatenate([[0.0], np.cumsum(mean)])
+    smooth = (c[window:] - c[:-window]) / window  # smooth[j] = mean of steps j .. j + window - 1
+    t = np.arange(window, mean.size + 1)
+    idx = _thin(smooth.size)
+    return t[idx], smooth[idx]
+
+
+def plot_accumulated(data: dict, out_dir: Path, title: str = "") -> list[Path]:
+    """Experiment 1's figure: accumulated reward vs time steps, mean and 95% band per agent."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for name, a in data.items():
+        t, m, lo, hi = accumulated_curves(a.reward)
+        colour = _COLOURS.get(name)
+        ax.plot(t, m, label=f"{_label(name)} ({a.runs} runs)", color=colour, lw=1.5)
+        ax.fill_between(t, lo, hi, color=colour, alpha=0.2, lw=0)
+    ax.axhline(0, color="grey", lw=0.5)
+    ax.set_xlabel("time steps")
+    ax.set_ylabel("accumulated reward")
+    ax.set_title(title or "Accumulated reward (mean over runs, shaded: 95% CI)")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, out_dir, "accumulated")
+
+
+def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "") -> list[Path]:
+    """Experiment 2's figure: reward per time step averaged over runs, with the algebraic sum of the layers."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    steps = {a.steps for a in data.values()}
+    w = min(window, min(steps))
+    for name, a in data.items():
+        t, y = per_step_curve(a.reward, w)
+        ax.plot(t, y, label=f"{_label(name)} ({a.runs} runs)", color=_COLOURS.get(name), lw=1.3)
+    if all(n in data for n in SUM_LAYERS) and len({data[n].steps for n in SUM_LAYERS}) == 1:
+        curves = [per_step_curve(data[n].reward, w) for n in SUM_LAYERS]
+        ax.plot(curves[0][0], sum(c[1] for c in curves), color="grey", ls="--", lw=1.3,
+                label="N3 + N7 + N23 (algebraic sum)")
+    ax.axhline(0, color="grey", lw=0.5)
+    ax.set_xlabel("time steps")
+    ax.set_ylabel("reward per time step (mean over runs)")
+    ax.set_title(title or "Reward per time step")
+    ax.text(0.99, 0.02, f"moving average over {w:,} time steps", transform=ax.transAxes,
+            ha="right", va="bottom", fontsize=8, color="dimgrey")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, out_dir, "per_step")
+
+
+def dealt_board(seed: int = 3, warmup: int = 40):
+    """(params, player, creeps): a freshly dealt paper-setting board after a few random thrusts."""
+    from envs.waterworld.core import advance, deal_board
+    from envs.waterworld.params import GameParams
+
+    params = GameParams()
+    kp = params.kernel_params()
+    rng = np.random.Generator(np.random.PCG64(seed))
+    player = np.zeros(4)
+    creeps = np.zeros((params.num_creeps, 7))
+    deal_board(kp, player, creeps, rng)
+    for _ in range(warmup):  # let the player pick up some velocity
+        advance(kp, player, creeps, int(rng.integers(0, 4)), rng)
+    return params, player, creeps
+
+
+def _clear_board(n: int, seed: int):
+    """The first board from ``seed`` on whose player sits well inside its cell (a clearer figure)."""
+    for s in range(seed, seed + 50):
+        params, player, creeps = dealt_board(s)
+        fx, fy = (player[:2] / np.asarray(params.extent) * n) % 1.0
+        if 0.2 < fx < 0.8 and 0.2 < fy < 0.8:
+            break
+    return params, player, creeps
+
+
+def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
+    """The board with an N``n`` place-cell grid, creeps by kind, velocity arrows (the paper's figure)."""
+    from matplotlib.patches import Circle, Rectangle
+
+    from envs.waterworld.core import CKIND, CX, CY
+
+    plt = _pyplot()
+    params, player, creeps = _clear_board(n, seed)
+    dt_arrow = 0.3  # arrows show the displacement over 0.3 s
+    W, H, r = params.width, params.height, params.radius
+    ex, ey = params.extent
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.add_patch(Rectangle((0, 0), W, H, fill=False, color="black", lw=1))
+    for k in range(n + 1):  # the N x N map tiles the player's square [0, W-2r] x [0, H-2r]
+        ax.plot([k * ex / n] * 2, [0, ey], color="steelblue", lw=0.8)
+        ax.plot([0, ex], [k * ey / n] * 2, color="steelblue", lw=0.8)
+    col = min(int(player[0] / ex * n), n - 1)
+    row = min(int(player[1] / ey * n), n - 1)
+    ax.add_patch(Rectangle((col * ex / n, row * ey / n), ex / n, ey / n, color="steelblue", alpha=0.15))
+    arrow = dict(head_width=5, head_length=6, length_includes_head=True, zorder=5, width=0.8)
+    for c in creeps:
+        good = c[CKIND] > 0
+        colour = "tab:green" if good else "tab:red"
+        ax.add_patch(Circle((c[CX], c[CY]), r, color=colour, alpha=0.8))
+        v = c[2:4] * c[4] * dt_arrow
+        ax.arrow(c[CX], c[CY], v[0], v[1], color="darkgreen" if good else "darkred", **arrow)
+    ax.add_patch(Circle((player[0], player[1]), r, color="navy", alpha=0.85))
+    ax.arrow(player[0], player[1], player[2] * dt_arrow, player[3] * dt_arrow, color="navy", **arrow)
+    ax.plot([], [], "o", color="tab:green", label="GOOD creep (+1)")
+    ax.plot([], [], "o", color="tab:red", label="BAD creep (-1)")
+    ax.plot([], [], "o", color="navy", label="agent (its N5 cell shaded)")
+    ax.set_xlim(-r, W + r)
+    ax.set_ylim(H + r, -r)  # screen coordinates: y grows downwards, as in the game
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (pixels)")
+    ax.set_ylabel("y (pixels)")
+    ax.set_title(f"NRES discretization: N{n} map ({n * n} cells); arrows: velocity x {dt_arrow} s",
+                 fontsize=10)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=7)
+    return _save(fig, out_dir, "discretization")
+
+
+def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path | None = None) -> list[Path]:
+    """All figures of one results directory into ``figures`` (default OUT/figures)."""
+    from experiments import store
+    from experiments.report import load_results
+
+    out = Path(out)
+    data = load_results([out])
+    name = store.read_manifest(out)["config"].get("name", out.name)
+    fig_dir = Path(figures) if figures else out / "figures"
+    exp = {"single-res": "Experiment 1, single resolution", "multi-res": "Experiment 2, multiple resolutions"}
+    prefix = exp.get(name, name)
+    paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
+    paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")
+    paths += plot_discretization(fig_dir)
+    return paths
+
+
+def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[Path]:
+    from experiments.report import experiment_dirs
+
+    written = []
+    for d in experiment_dirs(paths):
+        written += plot_dir(d, window)
+    return written
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    if args.window < 1:
+        raise ValueError(f"--window={args.window}: must be >= 1")
+    for p in plot_all(args.out, args.window):
+        print(p)
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "plot", help="draw the paper's figures from saved results (PNG + PDF)",
+        description="Draw, for each results directory, OUT/figures/accumulated.{png,pdf} (experiment 1: "
+                    "accumulated reward over time, mean and 95% CI band over runs), OUT/figures/per_step."
+                    "{png,pdf} (experiment 2: reward per time step averaged over runs, moving average, with "
+                    "the algebraic sum N3 + N7 + N23 in grey) and OUT/figures/discretization.{png,pdf} (a "
+                    "board with an N5 grid). Reads saved runs only.")
+    p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
+    p.add_argument("--window", type=int, default=DEFAULT_WINDOW, metavar="STEPS",
+                   help=f"moving-average window of the per-step figure (default {DEFAULT_WINDOW}; "
+                        "capped at the run length)")
+    p.set_defaults(func=cmd_plot)

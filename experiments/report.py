@@ -1,0 +1,412 @@
+"""The claims report: the paper's five claims checked against saved results.
+
+The idea: every claim is broken into stated, testable comparisons between
+agents' per-run statistics, each with a 95% interval, and a verdict follows
+mechanically — a comparison "A > B" *holds* when the interval of A − B lies
+above 0, *does not hold* when it lies below 0, and is *inconclusive* when it
+contains 0; a claim holds when all its parts hold, does not hold when any part
+does not, and is inconclusive otherwise (also when its agents are missing).
+Nothing is re-run: the report reads ``OUT/<agent>/run_<i>.npz`` only, and the
+bootstrap uses a fixed seed, so the report is a pure function of the files.
+
+Statistics per agent (``R`` runs of ``T`` steps; a run's numbers first, then
+mean and 95% t-interval over runs):
+- ``total``: reward accumulated over the run;
+- ``early_per_step``: mean reward per step over the first 10% of steps
+  (learning speed "at first");
+- ``last10_per_step``: mean reward per step over the last 10% of steps (the
+  level reached);
+- ``t50_steps``: steps until the run-averaged reward per step (blocks of T/150
+  steps, moving average of 5 blocks) first reaches half its own final level
+  (``last10_per_step``); interval by bootstrap over runs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from experiments import store
+from experiments.stats import bootstrap_ci, diff_ci, mean_ci, sum_diff_ci
+
+EARLY_FRACTION = 0.1
+LATE_FRACTION = 0.1
+T50_BLOCKS = 150
+T50_SMOOTH = 5
+CLAIM3_MARGIN = 1.5  # "about as fast": the t50 ratio within [1/1.5, 1.5]
+CLAIM5_TARGET = 3.5
+CLAIM5_TOLERANCE = 0.25  # "about 3.5": within ±25%, i.e. [2.625, 4.375]
+CLAIM1_NEAR_ZERO = 0.1  # Brownian "around 0": |total| <= 10% of the weakest neoRL agent's total
+SINGLE = ("N10", "N30", "N50", "N70", "N90")
+MULTI = "N3+N7+N23"
+LAYERS = ("N3", "N7", "N23")
+
+HOLDS, NOT_HOLDS, INCONCLUSIVE = "holds", "does not hold", "inconclusive"
+
+
+# --------------------------------------------------------------------------- data
+@dataclass
+class AgentData:
+    """All runs of one agent: ``reward`` int8[R, T], plus where they came from."""
+
+    name: str
+    reward: np.ndarray
+    source: str
+
+    @property
+    def runs(self) -> int:
+        return int(self.reward.shape[0])
+
+    @property
+    def steps(self) -> int:
+        return int(self.reward.shape[1])
+
+    def totals(self) -> np.ndarray:
+        return self.reward.sum(axis=1, dtype=np.int64).astype(np.float64)
+
+    def window_per_step(self, start: float, stop: float) -> np.ndarray:
+        """Per run: mean reward per step over steps [start*T, stop*T)."""
+        a, b = int(round(start * self.steps)), max(int(round(stop * self.steps)), int(round(start * self.steps)) + 1)
+        return self.reward[:, a:b].mean(axis=1, dtype=np.float64)
+
+    def early(self) -> np.ndarray:
+        return self.window_per_step(0.0, EARLY_FRACTION)
+
+    def last10(self) -> np.ndarray:
+        return self.window_per_step(1.0 - LATE_FRACTION, 1.0)
+
+    def blocks(self, n: int = T50_BLOCKS) -> np.ndarray:
+        """float64[R, n]: mean reward per step in n equal blocks (the tail of T % n steps dropped)."""
+        n = min(n, self.steps)
+        b = self.steps // n
+        return self.reward[:, : n * b].reshape(self.runs, n, b).mean(axis=2, dtype=np.float64)
+
+
+def experiment_dirs(paths: Iterable[str | Path]) -> list[Path]:
+    """Results directories among ``paths``: each path itself if it has a manifest, else its subdirectories that do."""
+    dirs: list[Path] = []
+    for p in map(Path, paths):
+        if (p / store.MANIFEST).is_file():
+            dirs.append(p)
+        elif p.is_dir():
+            dirs.extend(sorted(d for d in p.iterdir() if (d / store.MANIFEST).is_file()))
+        else:
+            raise ValueError(f"{p}: no such results directory")
+    if not dirs:
+        raise ValueError(f"no results directory (with {store.MANIFEST}) under {', '.join(map(str, paths))}")
+    return dirs
+
+
+def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
+    """Every agent's runs from the given results directories (first directory wins on a name clash)."""
+    data: dict[str, AgentData] = {}
+    for d in experiment_dirs(paths):
+        for agent in store.list_agents(d):
+            if agent not in data:
+                data[agent] = AgentData(agent, store.load_agent(d, agent)["reward"], str(d))
+    return data
+
+
+# --------------------------------------------------------------------------- statistics
+def t50_of(blocks: np.ndarray, steps_per_block: float) -> float:
+    """Steps until the mean curve of ``blocks`` (moving average) first reaches half its final level."""
+    curve = blocks.mean(axis=0)
+    k = min(T50_SMOOTH, curve.size)
+    smooth = np.convolve(curve, np.ones(k) / k, mode="valid")  # smooth[j] ends at block j + k - 1
+    final = curve[-max(1, int(round(LATE_FRACTION * curve.size))):].mean()
+    if not final > 0:
+        return math.nan
+    hit = np.nonzero(smooth >= 0.5 * final)[0]
+    return float((hit[0] + k) * steps_per_block) if hit.size else math.nan
+
+
+def agent_stats(a: AgentData) -> dict[str, Any]:
+    tot, early, last = mean_ci(a.totals()), mean_ci(a.early()), mean_ci(a.last10())
+    blocks = a.blocks()
+    spb = a.steps / blocks.shape[1]
+    t50 = bootstrap_ci(lambda b: t50_of(b, spb), blocks)
+    return {"runs": a.runs, "steps": a.steps, "source": a.source,
+            "total_mean": tot[0], "total_ci95": [tot[1], tot[2]],
+            "early_per_step": early[0], "early_ci95": [early[1], early[2]],
+            "last10_per_step": last[0], "last10_ci95": [last[1], last[2]],
+            "t50_steps": t50[0], "t50_ci95": [t50[1], t50[2]]}
+
+
+def greater(label_a: str, a: np.ndarray, label_b: str, b: np.ndarray, what: str) -> dict[str, Any]:
+    """The comparison "mean(a) > mean(b)" (Welch 95% interval of the difference) with its verdict."""
+    d, lo, hi = diff_ci(a, b)
+    return {"test": f"{what}: {label_a} > {label_b}", "estimate": d, "ci95": [lo, hi],
+            "verdict": _interval_verdict(lo, hi, 0.0)}
+
+
+def _interval_verdict(lo: float, hi: float, threshold: float) -> str:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return INCONCLUSIVE
+    return HOLDS if lo > threshold else NOT_HOLDS if hi < threshold else INCONCLUSIVE
+
+
+def _within_verdict(lo: float, hi: float, low: float, high: float) -> str:
+    """Interval inside [low, high]: holds; disjoint from it: does not hold; else inconclusive."""
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return INCONCLUSIVE
+    if low <= lo and hi <= high:
+        return HOLDS
+    if hi < low or lo > high:
+        return NOT_HOLDS
+    return INCONCLUSIVE
+
+
+def combine(verdicts: Iterable[str]) -> str:
+    vs = list(verdicts)
+    if not vs:
+        return INCONCLUSIVE
+    if any(v == NOT_HOLDS for v in vs):
+        return NOT_HOLDS
+    return HOLDS if all(v == HOLDS for v in vs) else INCONCLUSIVE
+
+
+def _claim(number: int, statement: str, criterion: str, tests: list[dict[str, Any]],
+           verdict: str | None = None, missing: list[str] | None = None) -> dict[str, Any]:
+    if missing:
+        return {"claim": number, "statement": statement, "criterion": criterion, "tests": [],
+                "verdict": f"{INCONCLUSIVE} (agents missing: {', '.join(missing)})"}
+    return {"claim": number, "statement": statement, "criterion": criterion, "tests": tests,
+            "verdict": verdict if verdict is not None else combine(t["verdict"] for t in tests)}
+
+
+def _same_steps(data: dict[str, AgentData], names: Iterable[str]) -> bool:
+    return len({data[n].steps for n in names}) == 1
+
+
+def _steps_differ(number, statement, criterion, data, names):
+    steps = ", ".join(f"{n}: {data[n].steps}" for n in names)
+    return {"claim": number, "statement": statement, "criterion": criterion, "tests": [],
+            "verdict": f"{INCONCLUSIVE} (runs of different lengths: {steps})"}
+
+
+# --------------------------------------------------------------------------- claims
+def claim1(data: dict[str, AgentData]) -> dict[str, Any]:
+    statement = "Every neoRL agent accumulates far more reward than Brownian motion, which fluctuates around 0."
+    others = [n for n in data if n != "brownian" and n in SINGLE] or [n for n in data if n != "brownian"]
+    criterion = (f"for every neoRL agent X of experiment 1 (else every one present): total(X) > total(brownian) "
+                 f"(Welch 95% CI of the difference above 0); and Brownian 'around 0': the 95% CI of its mean "
+                 f"total lies within ±{CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL agent's mean total")
+    missing = [n for n in ["brownian"] if n not in data] + ([] if others else ["a neoRL agent"])
+    if missing:
+        return _claim(1, statement, criterion, [], missing=missing)
+    if not _same_steps(data, ["brownian"] + others):
+        return _steps_differ(1, statement, criterion, data, ["brownian"] + others)
+    b = data["brownian"].totals()
+    tests = [greater(x, data[x].totals(), "brownian", b, "total reward") for x in others]
+    weakest = min(float(data[x].totals().mean()) for x in others)
+    m, lo, hi = mean_ci(b)
+    bound = CLAIM1_NEAR_ZERO * weakest
+    far = max(abs(lo), abs(hi)) if math.isfinite(lo) else math.nan
+    near = 0.0 if (math.isfinite(lo) and lo <= 0 <= hi) else min(abs(lo), abs(hi)) if math.isfinite(lo) else math.nan
+    if not math.isfinite(far) or bound <= 0:
+        v = INCONCLUSIVE
+    else:
+        v = HOLDS if far <= bound else NOT_HOLDS if near > bound else INCONCLUSIVE
+    tests.append({"test": f"|total(brownian)| <= {CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL total ({bound:.1f})",
+                  "estimate": m, "ci95": [lo, hi], "verdict": v})
+    return _claim(1, statement, criterion, tests)
+
+
+def _single_present(data):
+    return sorted((n for n in SINGLE if n in data), key=lambda n: int(n[1:]))
+
+
+def claim2(data: dict[str, AgentData]) -> dict[str, Any]:
+    statement = ("Lower resolutions learn faster at first but saturate lower; within 150,000 steps N50 scores "
+                 "highest of N10 to N90.")
+    criterion = ("(a) for each pair of consecutive resolutions present, early reward per step (first 10% of "
+                 "steps) of the lower > the higher; (b) final level (last 10% of steps) of the lowest "
+                 "resolution < that of the resolution with the highest final level; (c) total(N50) > total(X) "
+                 "for every other X of N10..N90; all by Welch 95% CIs of the differences")
+    present = _single_present(data)
+    missing = [n for n in SINGLE if n not in data]
+    if "N50" not in data or len(present) < 3:
+        return _claim(2, statement, criterion, [], missing=missing)
+    if not _same_steps(data, present):
+        return _steps_differ(2, statement, criterion, data, present)
+    tests = [greater(lo_, data[lo_].early(), hi_, data[hi_].early(), "early reward per step")
+             for lo_, hi_ in zip(present, present[1:])]
+    best = max(present[1:], key=lambda n: float(data[n].last10().mean()))
+    tests.append(greater(best, data[best].last10(), present[0], data[present[0]].last10(),
+                         "final reward per step (last 10%)"))
+    tests += [greater("N50", data["N50"].totals(), x, data[x].totals(), "total reward")
+              for x in present if x != "N50"]
+    c = _claim(2, statement, criterion, tests)
+    if missing:
+        c["verdict"] += f" (partial: {', '.join(missing)} missing)"
+    return c
+
+
+def claim3(data: dict[str, AgentData]) -> dict[str, Any]:
+    statement = "N70 (4,900 cells) learns about as fast as N10 (100 cells)."
+    lo_m, hi_m = 1 / CLAIM3_MARGIN, CLAIM3_MARGIN
+    criterion = (f"speed = t50, the steps until the run-averaged reward per step first reaches half of the "
+                 f"agent's own final level (last 10% of steps); holds if the bootstrap 95% CI of "
+                 f"t50(N70) / t50(N10) lies within [{lo_m:.2f}, {hi_m:.2f}], does not hold if it lies outside")
+    missing = [n for n in ("N10", "N70") if n not in data]
+    if missing:
+        return _claim(3, statement, criterion, [], missing=missing)
+    a, b = data["N70"], data["N10"]
+    if a.steps != b.steps:
+        return _steps_differ(3, statement, criterion, data, ["N70", "N10"])
+    ba, bb = a.blocks(), b.blocks()
+    spb = a.steps / ba.shape[1]
+
+    def ratio(x, y):
+        ty = t50_of(y, spb)
+        return t50_of(x, spb) / ty if ty and math.isfinite(ty) else math.nan
+
+    r, lo, hi = bootstrap_ci(ratio, ba, bb)
+    tests = [{"test": "t50(N70) / t50(N10)", "estimate": r, "ci95": [lo, hi],
+              "verdict": _within_verdict(lo, hi, lo_m, hi_m)}]
+    return _claim(3, statement, criterion, tests)
+
+
+def claim4(data: dict[str, AgentData]) -> dict[str, Any]:
+    statement = ("The multi-resolution agent learns faster and to a higher level than any single layer, and "
+                 "better than the algebraic sum of N3 + N7 + N23.")
+    criterion = ("for X in N3, N7, N23: early reward per step (first 10%) of N3+N7+N23 > X and final level "
+                 "(last 10%) of N3+N7+N23 > X; and total(N3+N7+N23) > total(N3) + total(N7) + total(N23); "
+                 "Welch(-Satterthwaite) 95% CIs of the differences")
+    names = [MULTI, *LAYERS]
+    missing = [n for n in names if n not in data]
+    if missing:
+        return _claim(4, statement, criterion, [], missing=missing)
+    if not _same_steps(data, names):
+        return _steps_differ(4, statement, criterion, data, names)
+    m = data[MULTI]
+    tests = [greater(MULTI, m.early(), x, data[x].early(), "early reward per step") for x in LAYERS]
+    tests += [greater(MULTI, m.last10(), x, data[x].last10(), "final reward per step (last 10%)") for x in LAYERS]
+    d, lo, hi = sum_diff_ci(m.totals(), [data[x].totals() for x in LAYERS])
+    tests.append({"test": "total reward: N3+N7+N23 > N3 + N7 + N23 (algebraic sum)", "estimate": d,
+                  "ci95": [lo, hi], "verdict": _interval_verdict(lo, hi, 0.0)})
+    return _claim(4, statement, criterion, tests)
+
+
+def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
+    statement = "Multi-resolution gives about 3.5 times the reward of N7 without longer training."
+    lo_t, hi_t = CLAIM5_TARGET * (1 - CLAIM5_TOLERANCE), CLAIM5_TARGET * (1 + CLAIM5_TOLERANCE)
+    criterion = (f"ratio of mean totals over runs of the same length, total(N3+N7+N23) / total(N7), bootstrap "
+                 f"95% CI; holds if within [{lo_t:.3g}, {hi_t:.3g}] (3.5 ± {CLAIM5_TOLERANCE:.0%}), does not "
+                 f"hold if disjoint from it")
+    missing = [n for n in (MULTI, "N7") if n not in data]
+    if missing:
+        return _claim(5, statement, criterion, [], missing=missing)
+    if not _same_steps(data, [MULTI, "N7"]):
+        return _steps_differ(5, statement, criterion, data, [MULTI, "N7"])
+    from experiments.stats import ratio_of_means
+
+    r, lo, hi = bootstrap_ci(ratio_of_means, data[MULTI].totals(), data["N7"].totals())
+    rl, llo, lhi = bootstrap_ci(ratio_of_means, data[MULTI].last10(), data["N7"].last10())
+    tests = [{"test": "total(N3+N7+N23) / total(N7)", "estimate": r, "ci95": [lo, hi],
+              "verdict": _within_verdict(lo, hi, lo_t, hi_t)},
+             {"test": "(for information) final level ratio, last 10% of steps", "estimate": rl,
+              "ci95": [llo, lhi], "verdict": "n/a"}]
+    return _claim(5, statement, criterion, tests, verdict=tests[0]["verdict"])
+
+
+CLAIMS = (claim1, claim2, claim3, claim4, claim5)
+
+
+def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
+    """``{"agents": {NAME: stats}, "claims": [...], "definitions": {...}}`` for the given results."""
+    data = load_results(paths)
+    return {"agents": {n: agent_stats(a) for n, a in data.items()},
+            "claims": [c(data) for c in CLAIMS],
+            "definitions": {
+                "total": "reward accumulated over a run; mean and 95% t-interval over runs",
+                "early_per_step": f"mean reward per step over the first {EARLY_FRACTION:.0%} of steps",
+                "last10_per_step": f"mean reward per step over the last {LATE_FRACTION:.0%} of steps",
+                "t50_steps": (f"steps until the run-averaged reward per step (blocks of T/{T50_BLOCKS}, "
+                              f"moving average of {T50_SMOOTH}) reaches half its final level; bootstrap CI"),
+                "verdicts": "A > B holds if the 95% CI of A - B is above 0, does not hold if below, else "
+                            "inconclusive; a claim holds if all its tests hold"}}
+
+
+# --------------------------------------------------------------------------- output
+def _clean(x: Any) -> Any:
+    """nan/inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def to_json(report: dict[str, Any]) -> str:
+    return json.dumps(_clean(report), indent=2, allow_nan=False)
+
+
+def _num(x: float, digits: int = 1) -> str:
+    """``digits`` decimals; per-step quantities (digits >= 4) get 3 significant digits instead."""
+    if x is None or not math.isfinite(x):
+        return "n/a"
+    return f"{x:.3g}" if digits >= 4 else f"{x:.{digits}f}"
+
+
+def _ci(ci, digits=1) -> str:
+    return f"[{_num(ci[0], digits)}, {_num(ci[1], digits)}]"
+
+
+def to_markdown(report: dict[str, Any]) -> str:
+    lines = ["# neoRL reproduction: the paper's claims against measured results", ""]
+    lines += ["| agent | runs | steps | total reward (mean) | 95% CI | early reward/step | final reward/step "
+              "(last 10%) | 95% CI | t50 (steps) |",
+              "|---|---:|---:|---:|---|---:|---:|---|---:|"]
+    for name, s in report["agents"].items():
+        lines.append(f"| {name} | {s['runs']} | {s['steps']} | {_num(s['total_mean'])} | {_ci(s['total_ci95'])} | "
+                     f"{_num(s['early_per_step'], 4)} | {_num(s['last10_per_step'], 4)} | "
+                     f"{_ci(s['last10_ci95'], 4)} | {_num(s['t50_steps'], 0)} |")
+    lines += ["", "Definitions: " + "; ".join(f"**{k}**: {v}" for k, v in report["definitions"].items()), ""]
+    for c in report["claims"]:
+        lines += [f"## Claim {c['claim']}: **{c['verdict']}**", "", f"> {c['statement']}", "",
+                  f"Criterion: {c['criterion']}.", ""]
+        if c["tests"]:
+            lines += ["| test | estimate | 95% CI | verdict |", "|---|---:|---|---|"]
+            for t in c["tests"]:
+                digits = 4 if "per step" in t["test"] else 2 if "/" in t["test"] else 1
+                lines.append(f"| {t['test']} | {_num(t['estimate'], digits)} | {_ci(t['ci95'], digits)} | "
+                             f"{t['verdict']} |")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    report = build_report(args.out)
+    text = to_json(report) if args.format == "json" else to_markdown(report)
+    if args.output:
+        Path(args.output).write_text(text + "\n")
+    else:
+        sys.stdout.write(text + "\n")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "report", help="check the paper's five claims against saved results",
+        description="Read saved runs (never re-runs anything) and report, for each of the paper's five "
+                    "claims, the measured numbers with 95% confidence intervals and a verdict: holds / does "
+                    "not hold / inconclusive. Claims whose agents are missing are inconclusive.",
+        epilog="OUT may be one results directory (with manifest.json) or a directory holding several "
+               "(e.g. the output of `horde reproduce`). Verdict rule: a comparison A > B holds if the 95% "
+               "CI of A - B lies above 0, does not hold if it lies below 0, else is inconclusive; a claim "
+               "holds if all its tests hold and does not hold if any does not.")
+    p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
+    p.add_argument("--format", choices=("markdown", "json"), default="markdown", help="output format")
+    p.add_argument("--output", "-o", metavar="FILE", help="write the report to FILE instead of stdout")
+    p.set_defaults(func=cmd_report)

@@ -1,0 +1,89 @@
+"""The sub-commands: help text, errors before any Ray work, end to end through `horde`."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from experiments import batch, cli
+
+MINE = ["experiments.batch", "experiments.reproduce", "experiments.plots", "experiments.report"]
+
+
+@pytest.fixture
+def main(monkeypatch):
+    monkeypatch.setattr(cli, "COMMAND_MODULES", MINE)
+    return cli.main
+
+
+@pytest.fixture
+def no_ray(monkeypatch):
+    monkeypatch.setattr(batch, "init_ray", lambda *a, **k: pytest.fail("Ray was started"))
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["run", "multi-res", "--agents", "N3,Q7"], ["unknown agent 'Q7'"]),
+    (["run", "multi-res", "--steps", "0"], ["steps=0"]),
+    (["run", "multi-res", "--runs", "0"], ["runs=0"]),
+    (["run", "multi-res", "--set", "bogus=1"], ["unknown config key 'bogus'", "alpha"]),
+    (["run", "multi-res", "--set", "alpha=lots"], ["alpha", "number"]),
+    (["run", "multi-res", "--workers", "0", "--steps", "5", "--runs", "1"], ["--workers=0"]),
+    (["reproduce", "--set", "steps=0"], ["steps=0"]),
+])
+def test_bad_config_fails_before_ray(main, no_ray, tmp_path, capsys, argv, words):
+    rc = main(argv + ([] if argv[0] == "reproduce" else ["--out", str(tmp_path / "o")]) +
+              (["--out", str(tmp_path / "r")] if argv[0] == "reproduce" else []))
+    err = capsys.readouterr().err
+    assert rc == 2
+    for w in words:
+        assert w in err
+
+
+def test_help_is_complete(main, capsys):
+    for cmd in ("run", "reproduce", "plot", "report"):
+        with pytest.raises(SystemExit):
+            main([cmd, "--help"])
+        text = capsys.readouterr().out
+        assert f"usage: horde {cmd}" in text
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = capsys.readouterr().out
+    for w in ("--set KEY=VALUE", "--address", "--checkpoint", "alpha (float, default 0.1)", "ray job submit"):
+        assert w in text
+
+
+def test_cli_imports_no_ray():
+    code = ("import sys, experiments.cli as c; c.COMMAND_MODULES = %r; c.build_parser(); "
+            "print('ray' in sys.modules, 'matplotlib' in sys.modules)" % MINE)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]
+
+
+def test_run_plot_report_end_to_end(main, ray_session, tmp_path, capsys):
+    out = tmp_path / "mr"
+    rc = main(["run", "multi-res", "--runs", "2", "--steps", "800", "--out", str(out), "--no-progress",
+               "--set", "gamma=0.8"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "N3+N7+N23" in text and "95% CI" in text
+    assert json.loads((out / "manifest.json").read_text())["config"]["gamma"] == 0.8
+    assert main(["plot", str(out), "--window", "50"]) == 0
+    assert (out / "figures" / "per_step.png").stat().st_size > 0
+    capsys.readouterr()
+    assert main(["report", str(out), "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["agents"]["N7"]["runs"] == 2
+    # resuming with another configuration is refused, naming the field
+    assert main(["run", "multi-res", "--runs", "2", "--steps", "900", "--out", str(out), "--no-progress"]) == 2
+    assert "steps: 800 -> 900" in capsys.readouterr().err
+
+
+def test_checkpoint(main, ray_session, tmp_path, capsys):
+    pytest.importorskip("horde.checkpoint")
+    out = tmp_path / "ck"
+    rc = main(["run", "multi-res", "--agents", "N3", "--runs", "1", "--steps", "300", "--out", str(out),
+               "--no-progress", "--checkpoint"])
+    assert rc == 0, capsys.readouterr()
+    assert (out / "N3" / "run_0.agent.npz").stat().st_size > 0
+    from experiments import store
+    assert store.run_complete(out, "N3", 0, 300, checkpoint=True)

@@ -1,0 +1,31 @@
+"""Figures are written as non-empty PNG and PDF files from saved results."""
+import numpy as np
+
+from experiments import plots, store
+from experiments.config import ExperimentConfig
+
+
+def test_curves():
+    r = np.zeros((3, 1000), np.int8)
+    r[:, ::10] = 1
+    t, m, lo, hi = plots.accumulated_curves(r)
+    assert t[-1] == 1000 and m[-1] == 100 and np.all(lo <= m) and np.all(m <= hi)
+    t, y = plots.per_step_curve(r, 100)
+    assert t[0] == 100 and np.allclose(y, 0.1)
+
+
+def test_plot_dir_writes_figures(tmp_path):
+    agents = ("N3", "N7", "N23", "N3+N7+N23")
+    store.prepare_dir(tmp_path, ExperimentConfig(name="multi-res", agents=agents, runs=2, steps=2000))
+    rng = np.random.Generator(np.random.PCG64(1))
+    for a in agents:
+        for i in range(2):
+            store.write_run(tmp_path, a, i, reward=(rng.random(2000) < 0.02).astype(np.int8), good=0, bad=0,
+                            resets=0, seed=i, seconds=0.0)
+    paths = plots.plot_dir(tmp_path, window=100)
+    names = sorted(p.name for p in paths)
+    assert names == sorted(f"{s}.{e}" for s in ("accumulated", "per_step", "discretization") for e in ("png", "pdf"))
+    for p in paths:
+        head = p.read_bytes()[:8]
+        assert p.stat().st_size > 5000
+        assert head.startswith(b"\x89PNG") or head.startswith(b"%PDF")
