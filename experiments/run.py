@@ -25,6 +25,7 @@ from numba import njit
 
 from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
 from envs.waterworld.params import GameParams
+from horde._jit import source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
 from horde.arbiter import act, random_action
 from horde.learners import learn_from_positions
@@ -48,7 +49,7 @@ class RunResult:
     """The trained agent when ``keep_agent=True``, else None."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fill_eois(creeps, w_good, w_bad, eois):
     """eois[i] = (x, y, w) of creep i, w = the reward of its kind (the arbiter's weights)."""
     for i in range(creeps.shape[0]):
@@ -57,44 +58,54 @@ def _fill_eois(creeps, w_good, w_bad, eois):
         eois[i, 2] = w_good if creeps[i, CKIND] > 0.0 else w_bad
 
 
-@njit(cache=True)
-def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, qoff, ns, ex, ey,
-             scales, epsilon, alpha, gamma, terminate, w_good, w_bad, eois, s_tm1, s_t, y, qtot,
-             rewards):
-    """Play ``steps`` steps; returns (good, bad, resets, transitions).
+def _build_run_loop(salt):
+    """The loop, its numba cache keyed to every file whose kernels it inlines."""
 
-    kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
-    (dealt already); brownian: bool (then the table arguments are unused);
-    q: float32[total], qoff: int64[M + 1], ns: int64[M], scales: float64[M];
-    alpha, gamma: float32; eois: float64[C, 3], s_tm1, s_t: int64[M],
-    y: float32[max N²], qtot: float64[4] scratch; rewards: int8[steps] out.
-    """
-    good = 0
-    bad = 0
-    resets = 0
-    transitions = 0
-    for t in range(steps):
-        if brownian:
-            a = random_action(agent_rng)
-        else:
-            _fill_eois(creeps, w_good, w_bad, eois)
-            # writes s_tm1: the agent's cells before the move
-            a = act(q, qoff, ns, ex, ey, player[0], player[1], eois, scales, epsilon, agent_rng,
-                    s_tm1, qtot)
-        reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
-        if status != DEAD_BOARD:
-            transitions += 1
-            if not brownian:
-                # s' is the post-move position, before any new deal (neorl-method.md)
-                learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a, player[0], player[1], s_t,
-                                     alpha, gamma, terminate, y)
-        if status != PLAY_ON:
-            resets += 1
-            deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
-        rewards[t] = np.int8(reward)
-        good += g
-        bad += b
-    return good, bad, resets, transitions
+    @njit(cache=True)
+    def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, qoff, ns, ex, ey,
+                 scales, epsilon, alpha, gamma, terminate, w_good, w_bad, eois, s_tm1, s_t, y, qtot,
+                 rewards):
+        """Play ``steps`` steps; returns (good, bad, resets, transitions).
+
+        kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
+        (dealt already); brownian: bool (then the table arguments are unused);
+        q: float32[total], qoff: int64[M + 1], ns: int64[M], scales: float64[M];
+        alpha, gamma: float32; eois: float64[C, 3], s_tm1, s_t: int64[M],
+        y: float32[max N²], qtot: float64[4] scratch; rewards: int8[steps] out.
+        """
+        salt  # cache key (horde._jit): recompile when a kernel inlined here changes
+        good = 0
+        bad = 0
+        resets = 0
+        transitions = 0
+        for t in range(steps):
+            if brownian:
+                a = random_action(agent_rng)
+            else:
+                _fill_eois(creeps, w_good, w_bad, eois)
+                # writes s_tm1: the agent's cells before the move
+                a = act(q, qoff, ns, ex, ey, player[0], player[1], eois, scales, epsilon, agent_rng,
+                        s_tm1, qtot)
+            reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
+            if status != DEAD_BOARD:
+                transitions += 1
+                if not brownian:
+                    # s' is the post-move position, before any new deal (neorl-method.md)
+                    learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a, player[0], player[1], s_t,
+                                         alpha, gamma, terminate, y)
+            if status != PLAY_ON:
+                resets += 1
+                deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
+            rewards[t] = np.int8(reward)
+            good += g
+            bad += b
+        return good, bad, resets, transitions
+
+    return run_loop
+
+
+run_loop = _build_run_loop(source_salt("horde.nres", "horde.learners", "horde.arbiter",
+                                       "envs.waterworld.core", "envs.waterworld.params"))
 
 
 def _check_int8_rewards(p: GameParams) -> None:

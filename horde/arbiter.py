@@ -22,6 +22,7 @@ from enum import Enum
 import numpy as np
 from numba import njit
 
+from horde._jit import source_salt
 from horde.learners import NUM_THRUSTS
 from horde.nres import cell_of, cells_of
 
@@ -54,46 +55,23 @@ def map_scales(resolutions, scale) -> np.ndarray:
     return np.array([s.factor(n) for n in resolutions], dtype=np.float64)
 
 
-@njit(cache=True)
-def q_total(q, qoff, ns, ex, ey, s, eois, scales, out):
-    """Q_tot(s, ·) into out: float64[4].
+@njit(cache=True, inline="always")
+def uniform_index(rng, n):
+    """floor(u * n) for one uniform double u in [0, 1): an int64 in [0, n).
 
-    q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
-    ex, ey: float64 map extent; s: int64[M] the agent's cell in each map;
-    eois: float64[C, >=3] rows (x, y, w); scales: float64[M].
+    One ``rng.random()`` (a few ns compiled) rather than ``rng.integers``
+    (about 15 times dearer in numba); bias below 2^-50, none for n = 4.
     """
-    for a in range(NUM_THRUSTS):
-        out[a] = 0.0
-    C = eois.shape[0]
-    for m in range(ns.shape[0]):
-        n = ns[m]
-        K = n * n
-        r = qoff[m] + s[m] * NUM_THRUSTS * K  # row block Q[s, :, :]
-        acc0 = 0.0
-        acc1 = 0.0
-        acc2 = 0.0
-        acc3 = 0.0
-        for i in range(C):
-            k = cell_of(eois[i, 0], eois[i, 1], n, ex, ey)
-            w = eois[i, 2]
-            acc0 += w * q[r + k]
-            acc1 += w * q[r + K + k]
-            acc2 += w * q[r + 2 * K + k]
-            acc3 += w * q[r + 3 * K + k]
-        sc = scales[m]
-        out[0] += sc * acc0
-        out[1] += sc * acc1
-        out[2] += sc * acc2
-        out[3] += sc * acc3
+    return int(rng.random() * n)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def random_action(rng):
     """A uniformly random thrust (Brownian-motion control): int64 in [0, 4)."""
-    return rng.integers(0, NUM_THRUSTS)
+    return uniform_index(rng, NUM_THRUSTS)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def select_action(qtot, epsilon, rng):
     """argmax_a qtot[a] over the four thrusts, uniform random tie-break; ε-greedy.
 
@@ -102,7 +80,7 @@ def select_action(qtot, epsilon, rng):
     """
     if epsilon > 0.0:
         if rng.random() < epsilon:
-            return rng.integers(0, NUM_THRUSTS)
+            return uniform_index(rng, NUM_THRUSTS)
     best = qtot[0]
     best_a = 0
     n_best = 1
@@ -116,7 +94,7 @@ def select_action(qtot, epsilon, rng):
             n_best += 1
     if n_best == 1:
         return best_a
-    j = rng.integers(0, n_best)
+    j = uniform_index(rng, n_best)
     for a in range(NUM_THRUSTS):
         if qtot[a] == best:
             if j == 0:
@@ -125,13 +103,55 @@ def select_action(qtot, epsilon, rng):
     return best_a  # unreachable
 
 
-@njit(cache=True)
-def act(q, qoff, ns, ex, ey, x, y, eois, scales, epsilon, rng, s, qtot):
-    """The neoRL agent's action at player position (x, y): int64 thrust.
+def _build_superposition(salt):
+    """q_total and act, keyed to the source of nres and learners (see horde._jit)."""
 
-    Writes the agent's cells (s: int64[M]) and Q_tot (qtot: float64[4]) into
-    the given buffers, so the caller can learn from s without recomputing it.
-    """
-    cells_of(x, y, ns, ex, ey, s)
-    q_total(q, qoff, ns, ex, ey, s, eois, scales, qtot)
-    return select_action(qtot, epsilon, rng)
+    @njit(cache=True, inline="always")
+    def q_total(q, qoff, ns, ex, ey, s, eois, scales, out):
+        """Q_tot(s, ·) into out: float64[4].
+
+        q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
+        ex, ey: float64 map extent; s: int64[M] the agent's cell in each map;
+        eois: float64[C, >=3] rows (x, y, w); scales: float64[M].
+        """
+        salt  # cache key (horde._jit): recompile when nres / learners change
+        for a in range(NUM_THRUSTS):
+            out[a] = 0.0
+        C = eois.shape[0]
+        for m in range(ns.shape[0]):
+            n = ns[m]
+            K = n * n
+            r = qoff[m] + s[m] * NUM_THRUSTS * K  # row block Q[s, :, :]
+            acc0 = 0.0
+            acc1 = 0.0
+            acc2 = 0.0
+            acc3 = 0.0
+            for i in range(C):
+                k = cell_of(eois[i, 0], eois[i, 1], n, ex, ey)
+                w = eois[i, 2]
+                acc0 += w * q[r + k]
+                acc1 += w * q[r + K + k]
+                acc2 += w * q[r + 2 * K + k]
+                acc3 += w * q[r + 3 * K + k]
+            sc = scales[m]
+            out[0] += sc * acc0
+            out[1] += sc * acc1
+            out[2] += sc * acc2
+            out[3] += sc * acc3
+
+    @njit(cache=True, inline="always")
+    def act(q, qoff, ns, ex, ey, x, y, eois, scales, epsilon, rng, s, qtot):
+        """The neoRL agent's action at player position (x, y): int64 thrust.
+
+        Writes the agent's cells (s: int64[M]) and Q_tot (qtot: float64[4]) into
+        the given buffers, so the caller can learn from s without recomputing it.
+        """
+        salt  # cache key (horde._jit)
+        cells_of(x, y, ns, ex, ey, s)
+        q_total(q, qoff, ns, ex, ey, s, eois, scales, qtot)
+        return select_action(qtot, epsilon, rng)
+
+    return q_total, act
+
+
+q_total, act = _build_superposition(source_salt("horde.nres", "horde.learners"))

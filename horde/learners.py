@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from horde._jit import source_salt
 from horde.nres import cells_of
 
 NUM_THRUSTS = 4  # up, left, right, down; the neoRL agent never uses NOOP (paper)
@@ -59,7 +60,7 @@ def learner_table(q: np.ndarray, qoff: np.ndarray, m: int, n: int, k: int) -> np
     return map_table(q, qoff, m, n)[:, :, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
     """Update all learners of one map from one transition (s_tm1, a_tm1, s_t).
 
@@ -73,45 +74,45 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y
     y_k = c_t + γ (1 − c_t) q_t  (terminate)  or  c_t + γ q_t  (no termination);
     Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
     """
-    K = num_cells
-    r = base + s_t * NUM_THRUSTS * K
-    # Rows Q[s_t, a', :] for the four a'; slicing makes views (no allocation)
-    # and lets LLVM see unit-stride loops over k.
-    q0 = q[r : r + K]
-    q1 = q[r + K : r + 2 * K]
-    q2 = q[r + 2 * K : r + 3 * K]
-    q3 = q[r + 3 * K : r + 4 * K]
-    yk = y[:K]
+    # Unsigned flat indices, no slices: numba then skips the negative-index
+    # wraparound (which would block vectorisation) and creates no array views
+    # (each view costs atomic reference counting, several times the work of a
+    # small map's update).
+    K = np.uint64(num_cells)
+    r0 = np.uint64(base + s_t * NUM_THRUSTS * num_cells)  # rows Q[s_t, a', :]
+    r1 = r0 + K
+    r2 = r1 + K
+    r3 = r2 + K
     # Pass 1: targets of the learners with c_k = 0: y_k = γ max_a' Q[s_t, a', k].
     # Written to a scratch row rather than fused with pass 2, because when
     # s_tm1 == s_t the written row is one of the rows read, which would stop
-    # the loop from vectorising.  max folds the 4 actions into one pass.
+    # the loop from vectorising.  The max folds the 4 actions into one pass.
     for k in range(K):
-        m = q0[k]
-        v = q1[k]
+        m = q[r0 + k]
+        v = q[r1 + k]
         if v > m:
             m = v
-        v = q2[k]
+        v = q[r2 + k]
         if v > m:
             m = v
-        v = q3[k]
+        v = q[r3 + k]
         if v > m:
             m = v
-        yk[k] = gamma * m
+        y[k] = gamma * m
     # The one learner whose cell was entered: c = 1.
     one = np.float32(1.0)
     if terminate:
-        yk[s_t] = one  # 1 + γ·0·max: its episode ends on arrival
+        y[s_t] = one  # 1 + γ·0·max: its episode ends on arrival
     else:
-        yk[s_t] = one + yk[s_t]
+        y[s_t] = one + y[s_t]
     # Pass 2: Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
-    w0 = base + (s_tm1 * NUM_THRUSTS + a_tm1) * K
-    w = q[w0 : w0 + K]
+    w = np.uint64(base + (s_tm1 * NUM_THRUSTS + a_tm1) * num_cells)
     for k in range(K):
-        w[k] += alpha * (yk[k] - w[k])
+        q_tm1 = q[w + k]
+        q[w + k] = q_tm1 + alpha * (y[k] - q_tm1)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
     """Update every learner of every map from one body transition.
 
@@ -125,12 +126,19 @@ def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
         update_map(q, qoff[m], n * n, s_tm1[m], a_tm1, s_t[m], alpha, gamma, terminate, y)
 
 
-@njit(cache=True)
-def learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a_tm1, x_t, y_t, s_t, alpha, gamma,
-                         terminate, y):
-    """learn_maps with s_t computed from the post-move position (x_t, y_t).
+def _build_learn_from_positions(salt):
+    @njit(cache=True, inline="always")
+    def learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a_tm1, x_t, y_t, s_t, alpha, gamma,
+                             terminate, y):
+        """learn_maps with s_t computed from the post-move position (x_t, y_t).
 
-    s_t: int64[M] is written (the new cells) so the caller can reuse them.
-    """
-    cells_of(x_t, y_t, ns, ex, ey, s_t)
-    learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y)
+        s_t: int64[M] is written (the new cells) so the caller can reuse them.
+        """
+        salt  # cache key (horde._jit): recompile when nres changes
+        cells_of(x_t, y_t, ns, ex, ey, s_t)
+        learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y)
+
+    return learn_from_positions
+
+
+learn_from_positions = _build_learn_from_positions(source_salt("horde.nres"))

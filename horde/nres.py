@@ -30,7 +30,7 @@ _INDEX_RE = re.compile(r"^\s*learner_(\d+)\s*$")
 _MAP_RE = re.compile(r"^N(\d+)$")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def axis_bin(u, extent, n):
     """Interval of one coordinate: ``floor(u / extent * n)`` clipped to [0, n-1].
 
@@ -47,7 +47,7 @@ def axis_bin(u, extent, n):
     return int(b)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cell_of(x, y, n, ex, ey):
     """Cell index ``row * n + col`` of position (x, y) in a map of resolution n.
 
@@ -57,7 +57,7 @@ def cell_of(x, y, n, ex, ey):
     return axis_bin(y, ey, n) * n + axis_bin(x, ex, n)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cells_of(x, y, ns, ex, ey, out):
     """Cells of (x, y) in every map of a set: ``out[m] = cell_of(x, y, ns[m], ...)``.
 
