@@ -16,12 +16,13 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from experiments.batch import add_config_arguments, init_ray, report_outcome, run_experiment
+from experiments import batch
+from experiments.batch import add_config_arguments
 from experiments.config import build_config
 
 EXPERIMENTS = ("single-res", "multi-res")
 # --quick: runs per agent (steps and agents unchanged).
-QUICK_RUNS = {"single-res": 10, "multi-res": 20}
+QUICK_RUNS = {"single-res": 20, "multi-res": 40}
 
 
 def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, address: str | None = None,
@@ -38,13 +39,13 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
         if quick:
             cfg = replace(cfg, runs=QUICK_RUNS[name])
         cfgs.append(cfg)
-    ray, started = init_ray(workers, address)
+    ray, started = batch.init_ray(workers, address)
     rc = 0
     try:
         for cfg in cfgs:
-            outcome = run_experiment(cfg, out / cfg.name, workers=workers, address=address,
-                                     checkpoint=checkpoint, progress=progress)
-            rc = max(rc, report_outcome(outcome, cfg, file=file))
+            outcome = batch.run_experiment(cfg, out / cfg.name, workers=workers, address=address,
+                                           checkpoint=checkpoint, progress=progress)
+            rc = max(rc, batch.report_outcome(outcome, cfg, file=file))
     finally:
         if started:
             ray.shutdown()

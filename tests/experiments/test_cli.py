@@ -87,3 +87,34 @@ def test_checkpoint(main, ray_session, tmp_path, capsys):
     assert (out / "N3" / "run_0.agent.npz").stat().st_size > 0
     from experiments import store
     assert store.run_complete(out, "N3", 0, 300, checkpoint=True)
+
+
+def test_reproduce_small(ray_session, tmp_path, capsys):
+    from experiments.reproduce import reproduce
+
+    rc = reproduce(tmp_path, set_items=["steps=400", "runs=2"], progress=False)
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    for exp in ("single-res", "multi-res"):
+        assert (tmp_path / exp / "figures" / "accumulated.png").stat().st_size > 0
+    doc = json.loads((tmp_path / "report.json").read_text())
+    assert set(doc["agents"]) == {"brownian", "N10", "N30", "N50", "N70", "N90", "N3", "N7", "N23", "N3+N7+N23"}
+    assert [c["claim"] for c in doc["claims"]] == [1, 2, 3, 4, 5]
+    assert "claim 5:" in text and (tmp_path / "report.md").read_text().startswith("# neoRL")
+
+
+def test_console_script_ignores_ray_address(tmp_path):
+    """No --address: a fresh local instance, even with RAY_ADDRESS pointing at nothing (a stale cluster)."""
+    import os
+    import shutil
+
+    exe = shutil.which("horde", path=os.path.dirname(sys.executable)) or shutil.which("horde")
+    if exe is None:
+        pytest.skip("console script not installed")
+    env = dict(os.environ, RAY_ADDRESS="127.0.0.1:1", RAY_USAGE_STATS_ENABLED="0")
+    out = tmp_path / "o"
+    p = subprocess.run([exe, "run", "multi-res", "--agents", "N3", "--runs", "2", "--steps", "200",
+                        "--out", str(out), "--workers", "1", "--no-progress"],
+                       capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "2 runs done" in p.stdout and (out / "N3" / "run_1.npz").is_file()
