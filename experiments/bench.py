@@ -10,14 +10,30 @@ one core. Benchmarks are measurements, not tests: goals are printed beside them.
 from __future__ import annotations
 
 import json
+import os
 import resource
+import subprocess
 import sys
 import time
 
 import numpy as np
 
-GOALS = {"game": 5_000_000, "game:env.step": 50_000}
+GOALS = {"game": 5_000_000, "game:env.step": 50_000,
+         "N3+N7+N23": 500_000, "N23": 500_000, "N7": 3_000_000, "N90": 25_000}
 """Steps/s goals on the 2-core reference machine (issues 2-5), printed beside results."""
+
+RSS_GOALS_MB = {"N90": 1.3 * 1000**3 / 2**20}
+"""Peak resident memory goals (issue 3: N90 <= 1.3 GB), printed beside results."""
+
+DEFAULT_AGENTS = ("brownian", "N7", "N23", "N3+N7+N23", "N90")
+"""Agents timed when ``--agents`` is not given: the ones with goals, and the control."""
+
+AGENT_STEPS = 150_000
+"""Default steps of an agent benchmark: one run at the paper's setting."""
+
+AGENT_WARMUP_STEPS = 2_000
+"""Steps of the warm-up run before an agent's timed run (compiles or loads the loop;
+short, so that its tables add next to nothing to the peak RSS)."""
 
 
 def peak_rss_mb() -> float:
@@ -61,14 +77,62 @@ def bench_game_env(steps: int = 200_000, seed: int = 0) -> dict:
     return record("game:env.step", steps, time.perf_counter() - t0)
 
 
+def bench_agent(name: str, steps: int = AGENT_STEPS, seed: int = 0) -> dict:
+    """Game + every learner + arbiter: one fast-door run (experiments.run) of ``name``.
+
+    Run in a fresh process (see :func:`bench_agent_in_child`), so that the peak
+    RSS is this agent's alone. A short warm-up run first compiles / loads the loop.
+    """
+    from envs.waterworld import GameParams
+    from experiments.run import run
+    from horde.agents import AgentConfig
+
+    config = AgentConfig(name=name)
+    run(GameParams(), config, min(steps, AGENT_WARMUP_STEPS), seed)  # warm-up
+    result = run(GameParams(), config, steps, seed)
+    return record(config.name, steps, result.seconds)
+
+
+def bench_agent_in_child(name: str, steps: int = AGENT_STEPS) -> dict:
+    """bench_agent in a fresh Python process: its own peak RSS, nothing left from others."""
+    from horde.agents import AgentConfig
+
+    name = AgentConfig(name=name).name  # a bad name is a ValueError here, not in the child
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run([sys.executable, "-m", "experiments.bench", "--child", name, str(steps)],
+                          capture_output=True, text=True, env=env)
+    lines = proc.stdout.strip().splitlines()
+    if proc.returncode != 0 or not lines:
+        tail = "\n".join(proc.stderr.strip().splitlines()[-5:])
+        raise RuntimeError(f"benchmark of {name} failed (exit {proc.returncode}): {tail}")
+    return json.loads(lines[-1])
+
+
+def parse_agents(text: str) -> list[str]:
+    """``"N7,N3+N7+N23"`` -> ["N7", "N3+N7+N23"], each checked as an agent name."""
+    from horde.agents import AgentConfig
+
+    names = [a.strip() for a in text.split(",") if a.strip()]
+    if not names:
+        raise ValueError(f"--agents: no agent names in {text!r}")
+    return [AgentConfig(name=a).name for a in names]
+
+
 def run_benchmarks(args) -> list[dict]:
     results = []
-    if args.steps is None:
-        results.append(bench_game())
-        results.append(bench_game_env())
+    agents = getattr(args, "agents", None)
+    if agents is None:
+        if args.steps is None:
+            results.append(bench_game())
+            results.append(bench_game_env())
+        else:
+            results.append(bench_game(args.steps))
+            results.append(bench_game_env(min(args.steps, 1_000_000)))
+        agents = DEFAULT_AGENTS
     else:
-        results.append(bench_game(args.steps))
-        results.append(bench_game_env(min(args.steps, 1_000_000)))
+        agents = parse_agents(agents)
+    for name in agents:
+        results.append(bench_agent_in_child(name, args.steps or AGENT_STEPS))
     return results
 
 
@@ -79,7 +143,12 @@ def format_table(results: list[dict]) -> str:
         lines.append(f"{r['agent']:<22}{r['steps']:>11,}{r['seconds']:>10.3f}"
                      f"{r['steps_per_s']:>14,.0f}{(f'{goal:,}' if goal else '-'):>12}"
                      f"{r['peak_rss_mb']:>14.0f}")
-    lines.append("(one core, after a compile warm-up)")
+    for r in results:
+        rss_goal = RSS_GOALS_MB.get(r["agent"])
+        if rss_goal:
+            lines.append(f"{r['agent']}: peak RSS {r['peak_rss_mb']:,.0f} MiB, goal <= {rss_goal:,.0f} MiB")
+    lines.append("(one core, after a compile warm-up; each agent in a fresh process, "
+                 "so its peak RSS is its own)")
     return "\n".join(lines)
 
 
@@ -100,5 +169,22 @@ def register(sub) -> None:
                     "learners + arbiter, each after a compile warm-up, on one core.")
     p.add_argument("--json", action="store_true", help="print a JSON list of records")
     p.add_argument("--steps", type=int, default=None,
-                   help="steps per benchmark (default: a size per benchmark)")
+                   help="steps per benchmark (default: a size per benchmark; agents: "
+                        f"{AGENT_STEPS:,}, one paper run)")
+    p.add_argument("--agents", default=None, metavar="A,B",
+                   help="time only these agents (comma-separated: brownian, N7, N3+N7+N23, ...); "
+                        f"default: the game, its env door and {', '.join(DEFAULT_AGENTS)}")
     p.set_defaults(func=main)
+
+
+def _child_main(argv: list[str]) -> int:
+    """``python -m experiments.bench --child NAME STEPS``: one agent, one JSON line."""
+    name, steps = argv[0], int(argv[1])
+    print(json.dumps(bench_agent(name, steps)))
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) >= 2 and sys.argv[1] == "--child":
+        sys.exit(_child_main(sys.argv[2:]))
+    sys.exit("usage: horde bench [--json] [--agents A,B] [--steps T]")

@@ -69,3 +69,14 @@ def test_run_rejects_bad_arguments(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         run(**args)
+
+
+def test_bench_agent_in_fresh_process():
+    from experiments.bench import bench_agent_in_child, parse_agents
+
+    rec = bench_agent_in_child("N3", 3000)
+    assert set(rec) == {"agent", "steps", "seconds", "steps_per_s", "peak_rss_mb"}
+    assert rec["agent"] == "N3" and rec["steps"] == 3000 and rec["steps_per_s"] > 0
+    assert parse_agents("brownian, N3+N7") == ["brownian", "N3+N7"]
+    with pytest.raises(ValueError, match="twice"):
+        parse_agents("N3+N3")
