@@ -103,18 +103,44 @@ def test_reproduce_small(ray_session, tmp_path, capsys):
     assert "claim 5:" in text and (tmp_path / "report.md").read_text().startswith("# neoRL")
 
 
-def test_console_script_ignores_ray_address(tmp_path):
-    """No --address: a fresh local instance, even with RAY_ADDRESS pointing at nothing (a stale cluster)."""
+def test_ctrl_c_then_resume(tmp_path):
+    """SIGINT mid-job: exit 130, only whole run files left; the same command then finishes the rest.
+
+    Through the console script, with RAY_ADDRESS pointing at nothing (a stale cluster): without
+    --address the driver must start a fresh local instance and never try to join it.
+    """
     import os
     import shutil
+    import signal
+    import time
+
+    import numpy as np
+
+    from experiments import store
+    from experiments.run import run
+    from experiments.seeds import run_seed
 
     exe = shutil.which("horde", path=os.path.dirname(sys.executable)) or shutil.which("horde")
     if exe is None:
         pytest.skip("console script not installed")
-    env = dict(os.environ, RAY_ADDRESS="127.0.0.1:1", RAY_USAGE_STATS_ENABLED="0")
     out = tmp_path / "o"
-    p = subprocess.run([exe, "run", "multi-res", "--agents", "N3", "--runs", "2", "--steps", "200",
-                        "--out", str(out), "--workers", "1", "--no-progress"],
-                       capture_output=True, text=True, env=env, timeout=120)
-    assert p.returncode == 0, p.stderr[-2000:]
-    assert "2 runs done" in p.stdout and (out / "N3" / "run_1.npz").is_file()
+    argv = [exe, "run", "single-res", "--agents", "N50", "--runs", "4", "--steps", "40000", "--out", str(out),
+            "--workers", "1", "--no-progress"]
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_ADDRESS="127.0.0.1:1")
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.time() + 60
+    while not store.list_runs(out, "N50") and time.time() < deadline and p.poll() is None:
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    done = store.list_runs(out, "N50")
+    assert p.returncode == 130, err[-2000:]
+    assert 1 <= len(done) < 4
+    assert not [f for f in (out / "N50").iterdir() if not f.name.startswith("run_")]  # no temp files left
+    p2 = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=120)
+    assert p2.returncode == 0, p2.stderr[-2000:]
+    assert f"{len(done)} already on disk" in p2.stdout
+    rc = store.manifest_config(out).run_config("N50")
+    seed = run_seed(0, "N50", 3)
+    expect = run(rc.game_params(), rc.agent_config(), rc.steps, seed).reward
+    assert np.array_equal(store.load_run(store.run_path(out, "N50", 3))["reward"], expect)
