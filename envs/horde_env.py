@@ -1,0 +1,499 @@
+"""The horde as a PettingZoo ParallelEnv: one arbiter moves the body, every learner is an agent.
+
+A neoRL agent is a multi-agent system (Leikanger 2021): one learner per cell of every
+NRES map, each with its own reward signal (the place-cell cumulant ``c_k = [s' == k]``,
+neorl-method.md), and an arbiter whose thrust moves the one body in WaterWorld. This
+module exposes exactly that to PettingZoo-speaking code. One idea: the env is a thin
+door onto the compiled kernels — each ``step`` is one compiled call that plays the
+game step (``envs.waterworld.core.env_step``, the Gymnasium env's kernel) and looks the
+body up in every map (``horde.nres.cells_of``, the learners' own lookup); the dicts of
+~600 entries around it are built by copying prepared dicts and touching only what
+changed, so the API costs microseconds, not a loop over learners. No rule is written
+here. The learners' Q-tables are not the env's business: a policy (for instance
+``experiments.pettingzoo_policy.HordePolicy``) holds them.
+"""
+from __future__ import annotations
+
+import operator
+from collections.abc import Mapping
+from itertools import repeat
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from numba import njit
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from horde.nres import (MapSet, cells_of, parse_map_name, parse_resolutions,
+                        validate_resolutions)
+
+from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
+from .waterworld.env import Ending, WaterWorldEnv
+from .waterworld.params import GameParams
+from .waterworld.render import HumanWindow, draw_board
+
+ARBITER = "arbiter_0"
+"""The agent whose action moves the body."""
+LEARNER_ACTIONS = 4
+"""A learner's action space: the four thrusts (0 up, 1 left, 2 right, 3 down), never applied."""
+NO_ACTION = -1
+"""Recorded in ``learner_actions`` for a learner that sent no action (or None)."""
+
+
+class LearnerInfo(dict):
+    """A learner's info: a read-only dict, shared by the learners of one map.
+
+    Keys: ``next_cell`` (int, the body's post-move cell in the learner's map, read
+    before any board reset: the s' of the transition; equal to the observation unless
+    the board was reset), ``transition`` (bool, the body moved: False only on a board
+    dealt without GOOD creeps, when no learner is paid), ``board_reset`` (bool).
+    Being immutable, one object can serve a whole map and several steps safely; use
+    ``dict(info)`` for a mutable copy.
+    """
+
+    __slots__ = ()
+
+    def _read_only(self, *args, **kwargs):
+        raise TypeError("learner infos are read-only (one dict is shared by the learners of a "
+                        "map); use dict(info) for a mutable copy")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only
+    clear = pop = popitem = setdefault = update = _read_only
+
+    def __reduce__(self):
+        return (LearnerInfo, (dict(self),))
+
+    def __copy__(self):
+        return self  # immutable
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+@njit(cache=True)
+def horde_step(kp, player, creeps, action, rng, continuing, ns, ex, ey, out_obs, out_info,
+               next_cells, cells):
+    """One env step in one compiled call: the game step, then the body's cells.
+
+    Returns ``(reward, status)`` of ``env_step``; writes ``next_cells: int64[M]`` (the
+    post-move cells, before any new deal: the learners' s') and ``cells: int64[M]``
+    (the cells of the body as the observation shows it, after any new deal).
+    """
+    reward, status = env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info)
+    cells_of(out_info[0], out_info[1], ns, ex, ey, next_cells)
+    cells_of(player[0], player[1], ns, ex, ey, cells)
+    return reward, status
+
+
+def _check_resolutions(resolutions, params: GameParams) -> tuple[int, ...]:
+    if isinstance(resolutions, str):
+        resolutions = parse_resolutions(resolutions)  # "N3+N7+N23"
+    elif isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
+        resolutions = (resolutions,)
+    res = validate_resolutions(resolutions)  # ValueError: empty, non-int, < 1, listed twice
+    top = int(min(params.extent))
+    too_fine = [n for n in res if n > top]
+    if too_fine:
+        raise ValueError(f"resolutions {res}: N{too_fine[0]} is finer than one pixel per cell "
+                         f"(the player's square is {params.extent}); use N <= {top}")
+    return res
+
+
+class WaterWorldHordeEnv(ParallelEnv):
+    """WaterWorld played by a horde: ``arbiter_0`` plus one agent per place-cell learner.
+
+    ``horde/waterworld_horde-v0`` (PettingZoo registry, on ``import envs``).
+
+    ==============  ==================================================================
+    Agents          ``arbiter_0``, then ``learner_0 .. learner_{L-1}`` numbered as
+                    ``horde.nres.MapSet`` numbers them: maps in the order given, cells
+                    row-major (588 agents for the default maps (3, 7, 23)). Lookup:
+                    ``learner_label("learner_12") == "N7[0,3]"``,
+                    ``agent_name("N7[0,3]") == "learner_12"``,
+                    ``learner_location("learner_12") == (7, 0, 3)``.
+    Observation     arbiter: the Gymnasium env's ``Box(float64, (4 + 3C,))``
+                    ``[x, y, vx, vy, c0_x, c0_y, c0_kind, ...]`` (a fresh array each step).
+                    learner of map N: ``Discrete(N²)``, the body's cell ``row * N + col``
+                    in that map, as a 0-d read-only ``int64`` array (shared by the
+                    learners of a map).
+    Actions         arbiter: ``Discrete(4)`` thrust 0 up, 1 left, 2 right, 3 down
+                    (``Discrete(5)`` with ``noop=True``), required every step.
+                    learner: ``Discrete(4)``, the thrust the learner itself would choose.
+                    Recorded (``infos["arbiter_0"]["learner_actions"]``, -1 if absent),
+                    never applied: learners are off-policy observers of the body's
+                    transitions, whoever chose the action. Optional.
+    Rewards         arbiter: the game's reward (+1 GOOD, -1 BAD, +5 win by default).
+                    learner k: 1.0 exactly when the body's new cell (post-move, before
+                    any board reset) is cell k, else 0.0 — one learner per map is paid
+                    per step. On a dead-board step (a board dealt without GOOD creeps:
+                    the body does not move, ``transition`` False) no learner is paid.
+    Termination     never with ``ending="continuing"`` (the paper: boards are dealt anew
+                    inside, reported by ``board_reset``); ``ending="episodic"``: every
+                    agent terminates when no GOOD creep is left (PLE's game over).
+    Truncation      every agent at ``max_cycles`` steps (default 150,000, the paper's
+                    run length; None: never).
+    Info            arbiter: ``captured_good``, ``captured_bad``, ``board_reset``,
+                    ``transition``, ``player_before_reset`` (as the Gymnasium env), and
+                    ``learner_actions`` (``int64[L]``). learner: a read-only
+                    :class:`LearnerInfo` (``next_cell``, ``transition``, ``board_reset``).
+                    Reset: one key per agent (arbiter ``{}``).
+    Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window); the
+                    board, the grid of any map (``render_grid=N``) and an optional
+                    arrow (``render_arrow=(dx, dy)``, e.g. a policy's Q_tot direction).
+    ==============  ==================================================================
+
+    Randomness: only the game draws, from ``Generator(PCG64(seed))`` made by
+    ``reset(seed=seed)`` (Gymnasium's ``np_random``), so for a seed the game is the
+    Gymnasium env's and the fast loop's (docs/contracts.md).
+
+    Version history: v0 — first release.
+    """
+
+    metadata = {"name": "waterworld_horde_v0", "render_modes": ["rgb_array", "human"],
+                "render_fps": 50, "is_parallelizable": True}
+
+    def __init__(self, resolutions=(3, 7, 23), max_cycles: int | None = 150_000,
+                 render_mode: str | None = None, ending: str | Ending = Ending.CONTINUING,
+                 render_grid: int | str | None = None, width: int = 250, height: int = 250,
+                 num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
+                 reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
+                 params: GameParams | None = None) -> None:
+        if params is None:
+            params = GameParams(width=width, height=height, num_creeps=num_creeps, fps=fps,
+                                reward_good=reward_good, reward_bad=reward_bad,
+                                reward_win=reward_win, noop=noop)
+        elif not isinstance(params, GameParams):
+            raise ValueError(f"params must be a GameParams, got {type(params).__name__}")
+        self.params = params
+        try:
+            self.ending = Ending(ending)
+        except ValueError:
+            raise ValueError(f"ending must be one of {[e.value for e in Ending]}, "
+                             f"got {ending!r}") from None
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} "
+                             f"or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.max_cycles = self._check_max_cycles(max_cycles)
+        self.resolutions = _check_resolutions(resolutions, params)
+        self.mapset = MapSet(self.resolutions, params.extent)
+        self.render_grid = render_grid
+        self._grid()  # a bad grid is a construction error, not a late render error
+        self.render_arrow = None
+        self.metadata = dict(self.metadata, render_fps=params.fps)
+
+        # Fixed arrays for the compiled step.
+        self._kp = params.kernel_params()
+        self._continuing = self.ending is Ending.CONTINUING
+        self._ns = self.mapset.ns
+        self._ex, self._ey = (float(v) for v in params.extent)
+        self._player = np.zeros(4, dtype=np.float64)
+        self._creeps = np.zeros((params.num_creeps, 7), dtype=np.float64)
+        self._obs = np.zeros(params.obs_size, dtype=np.float64)
+        self._info = np.zeros(4, dtype=np.float64)
+        self._cells = np.zeros(len(self.resolutions), dtype=np.int64)
+        self._next_cells = np.zeros(len(self.resolutions), dtype=np.int64)
+
+        # Names, built once.
+        self.learner_names = self.mapset.learner_names()
+        self.possible_agents = [ARBITER] + self.learner_names
+        self.agents = []
+        self._agent_set = frozenset(self.possible_agents)
+        self._num_learners = len(self.learner_names)
+        self._offsets = [int(o) for o in self.mapset.offsets]
+        self._map_agents = [self.learner_names[self._offsets[m]:self._offsets[m + 1]]
+                            for m in range(len(self.resolutions))]
+        self._learner_index = {name: i for i, name in enumerate(self.learner_names)}
+        # One C-level pass over the actions dict (picklable; one learner needs no getter).
+        self._get_learner_actions = (operator.itemgetter(*self.learner_names)
+                                     if self._num_learners > 1 else None)
+
+        # Spaces, built once: the same objects on every call (PettingZoo's tests check it).
+        arbiter_obs = WaterWorldEnv._build_observation_space(params)
+        self.state_space = arbiter_obs
+        self.observation_spaces = {ARBITER: arbiter_obs}
+        self.action_spaces = {ARBITER: spaces.Discrete(params.num_actions)}
+        for m, n in enumerate(self.resolutions):
+            for name in self._map_agents[m]:
+                self.observation_spaces[name] = spaces.Discrete(n * n)
+                self.action_spaces[name] = spaces.Discrete(LEARNER_ACTIONS)
+
+        # Learner observations: immutable 0-d int64 arrays, one per cell value, shared.
+        self._cell_obs = tuple(self._frozen_cell(c) for c in range(max(self.resolutions) ** 2))
+        self._zero_rewards = dict.fromkeys(self.possible_agents, 0.0)
+        self._all_false = dict.fromkeys(self.possible_agents, False)
+
+        self._rng = None
+        self._seed = None
+        self._cycles = 0
+        self._done = True  # until reset()
+        self._window = None
+        self.learner_actions = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
+
+    @staticmethod
+    def _frozen_cell(c: int) -> np.ndarray:
+        a = np.array(c, dtype=np.int64)
+        a.flags.writeable = False
+        return a
+
+    @staticmethod
+    def _check_max_cycles(max_cycles):
+        if max_cycles is None:
+            return None
+        if isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer)) \
+                or max_cycles < 1:
+            raise ValueError(f"max_cycles must be an int >= 1 or None, got {max_cycles!r}")
+        return int(max_cycles)
+
+    # -- spaces and names --------------------------------------------------------
+    def observation_space(self, agent):
+        try:
+            return self.observation_spaces[agent]
+        except (KeyError, TypeError):
+            raise self._unknown_agent(agent) from None
+
+    def action_space(self, agent):
+        try:
+            return self.action_spaces[agent]
+        except (KeyError, TypeError):
+            raise self._unknown_agent(agent) from None
+
+    def _unknown_agent(self, agent) -> ValueError:
+        return ValueError(f"unknown agent {agent!r}: agents are {ARBITER!r} and "
+                          f"{self.mapset.valid_range()}")
+
+    def agent_name(self, learner) -> str:
+        """The agent name ``learner_<i>`` of a learner given by name, label ``N7[r,c]`` or index."""
+        return self.mapset.learner_name(learner)
+
+    def learner_label(self, learner) -> str:
+        """``"N7[row,col]"`` of a learner given by agent name, label or index."""
+        return self.mapset.learner_label(learner)
+
+    def learner_location(self, learner) -> tuple[int, int, int]:
+        """``(N, row, col)``: the map and the cell whose arrival pays this learner."""
+        m, k = self.mapset.locate(learner)
+        n = self.resolutions[m]
+        return n, k // n, k % n
+
+    def map_agents(self, n: int) -> list[str]:
+        """The agent names of the learners of map N, cell-ordered (row-major)."""
+        return list(self._map_agents[self.mapset.map_index(n)])
+
+    @property
+    def cycles(self) -> int:
+        """Steps played since the last reset."""
+        return self._cycles
+
+    # -- the API -----------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None or self._rng is None:
+            self._rng, self._seed = seeding.np_random(seed)
+        deal_board(self._kp, self._player, self._creeps, self._rng)
+        write_observation(self._player, self._creeps, self._obs)
+        cells_of(self._player[0], self._player[1], self._ns, self._ex, self._ey, self._cells)
+        self.agents = self.possible_agents[:]
+        self._cycles = 0
+        self._done = False
+        self.render_arrow = None
+        self.learner_actions = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
+        cells = self._cells.tolist()
+        # The prepared dicts that each step copies: learners' observation and info values.
+        self._cur_cells = list(cells)
+        self._info_keys = [(c, False, False) for c in cells]
+        obs_values = [None]
+        info_values = [None]
+        for m, c in enumerate(cells):
+            info = LearnerInfo(next_cell=c, transition=False, board_reset=False)
+            obs_values.extend(repeat(self._cell_obs[c], len(self._map_agents[m])))
+            info_values.extend(repeat(info, len(self._map_agents[m])))
+        self._obs_dict = dict(zip(self.possible_agents, obs_values))
+        self._info_dict = dict(zip(self.possible_agents, info_values))
+        observations = self._obs_dict.copy()
+        observations[ARBITER] = self._obs.copy()
+        infos = self._info_dict.copy()
+        infos[ARBITER] = {}
+        if self.render_mode == "human":
+            self.render()
+        return observations, infos
+
+    def step(self, actions):
+        if self._done:
+            raise RuntimeError("step() called before reset() or after every agent finished: "
+                               "call reset()")
+        action = self._check_actions(actions)
+        reward, status = horde_step(self._kp, self._player, self._creeps, action, self._rng,
+                                    self._continuing, self._ns, self._ex, self._ey, self._obs,
+                                    self._info, self._next_cells, self._cells)
+        self._cycles += 1
+        transition = status != DEAD_BOARD
+        over = status != PLAY_ON
+        board_reset = over and self._continuing
+        cells = self._cells.tolist()
+        next_cells = self._next_cells.tolist()
+
+        # Touch only the maps whose cell (or learner info) changed: rare for coarse maps.
+        obs_dict, info_dict = self._obs_dict, self._info_dict
+        for m, c in enumerate(cells):
+            if c != self._cur_cells[m]:
+                self._cur_cells[m] = c
+                obs_dict.update(zip(self._map_agents[m], repeat(self._cell_obs[c])))
+            key = (next_cells[m], transition, board_reset)
+            if key != self._info_keys[m]:
+                self._info_keys[m] = key
+                info = LearnerInfo(next_cell=key[0], transition=transition,
+                                   board_reset=board_reset)
+                info_dict.update(zip(self._map_agents[m], repeat(info)))
+        observations = obs_dict.copy()
+        observations[ARBITER] = self._obs.copy()
+
+        rewards = self._zero_rewards.copy()
+        rewards[ARBITER] = float(reward)
+        if transition:  # the body moved: one learner per map arrived in its cell
+            names, offsets = self.learner_names, self._offsets
+            for m, c in enumerate(next_cells):
+                rewards[names[offsets[m] + c]] = 1.0
+
+        terminated = over and not self._continuing
+        truncated = self.max_cycles is not None and self._cycles >= self.max_cycles
+        if terminated or truncated:
+            terminations = dict.fromkeys(self.possible_agents, terminated)
+            truncations = dict.fromkeys(self.possible_agents, truncated)
+            self.agents = []
+            self._done = True
+        else:
+            terminations = self._all_false.copy()
+            truncations = self._all_false.copy()
+
+        infos = info_dict.copy()
+        infos[ARBITER] = {"captured_good": int(self._info[2]), "captured_bad": int(self._info[3]),
+                          "board_reset": board_reset, "transition": transition,
+                          "player_before_reset": self._info[:2].copy(),
+                          "learner_actions": self.learner_actions}
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def _check_actions(self, actions) -> int:
+        """The arbiter's thrust; records the learners' actions in ``learner_actions``."""
+        if not isinstance(actions, Mapping):
+            raise ValueError("actions must be a dict agent -> action, got "
+                             f"{type(actions).__name__}")
+        if ARBITER not in actions:
+            raise ValueError(f"actions must hold {ARBITER!r}: the arbiter's thrust moves the body")
+        action = self._arbiter_action(actions[ARBITER])
+        full = len(actions) == len(self.possible_agents)
+        if not (actions.keys() == self._agent_set if full else actions.keys() <= self._agent_set):
+            unknown = ", ".join(sorted(map(repr, actions.keys() - self._agent_set)))
+            raise ValueError(f"unknown agent(s) {unknown} in actions: agents are {ARBITER!r} "
+                             f"and {self.mapset.valid_range()}")
+        recorded = None
+        if full:
+            get = self._get_learner_actions
+            values = get(actions) if get is not None else (actions[self.learner_names[0]],)
+            try:  # the usual case, every learner answered: one C-level pass
+                recorded = np.fromiter(values, np.int64, self._num_learners)
+            except (TypeError, ValueError, OverflowError):
+                recorded = None  # e.g. a None among them: the careful path says what is wrong
+        if recorded is None:
+            recorded = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
+            index = self._learner_index
+            for name, a in actions.items():
+                if name != ARBITER and a is not None:
+                    recorded[index[name]] = self._learner_action(name, a)
+        elif recorded.size and (recorded.min() < 0 or recorded.max() >= LEARNER_ACTIONS):
+            bad = int(np.flatnonzero((recorded < 0) | (recorded >= LEARNER_ACTIONS))[0])
+            name = self.learner_names[bad]
+            raise ValueError(f"action {actions[name]!r} of {name} is out of range: learners' "
+                             f"actions are thrusts 0..{LEARNER_ACTIONS - 1}")
+        self.learner_actions = recorded
+        return action
+
+    def _arbiter_action(self, a) -> int:
+        n = self.action_spaces[ARBITER].n
+        try:
+            if isinstance(a, (bool, np.bool_)):
+                raise TypeError
+            i = operator.index(a)
+        except TypeError:
+            raise ValueError(f"action of {ARBITER} must be an integer in [0, {n - 1}], "
+                             f"got {a!r}") from None
+        if not 0 <= i < n:
+            noop = ", 4 NOOP" if n == 5 else ""
+            raise ValueError(f"action {a!r} of {ARBITER} is out of range: thrusts are "
+                             f"0..{n - 1} (0 up, 1 left, 2 right, 3 down{noop})")
+        return i
+
+    @staticmethod
+    def _learner_action(name, a) -> int:
+        try:
+            if isinstance(a, (bool, np.bool_)):
+                raise TypeError
+            i = operator.index(a)
+        except TypeError:
+            raise ValueError(f"action of {name} must be an integer thrust in "
+                             f"[0, {LEARNER_ACTIONS - 1}] or None, got {a!r}") from None
+        if not 0 <= i < LEARNER_ACTIONS:
+            raise ValueError(f"action {a!r} of {name} is out of range: learners' actions are "
+                             f"thrusts 0..{LEARNER_ACTIONS - 1}")
+        return i
+
+    def state(self) -> np.ndarray:
+        """The global state: the game's observation vector (the arbiter's observation)."""
+        return self._obs.copy()
+
+    # -- rendering ---------------------------------------------------------------
+    def _grid(self):
+        g = self.render_grid
+        if g is None:
+            return None
+        if isinstance(g, str):
+            g = parse_map_name(g)
+        top = int(min(self.params.extent))
+        if isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not 1 <= g <= top:
+            raise ValueError(f"render_grid must be None, 'N<k>' or an int in [1, {top}], "
+                             f"got {self.render_grid!r}")
+        return int(g)
+
+    def render(self):
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode= "
+                                  "to the env")
+            return None
+        arrow = self.render_arrow
+        if arrow is not None:
+            dx, dy = (float(v) for v in arrow)
+            arrow = (dx, dy)
+        frame = draw_board(self.params, self._player, self._creeps, grid=self._grid(),
+                           arrow=arrow)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            self._window = HumanWindow(title="WaterWorld horde")
+        self._window.show(frame, self.params.fps)
+        return None
+
+    def close(self):
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_window"] = None  # a window is not part of the env's state
+        return state
+
+
+def parallel_env(**kwargs) -> WaterWorldHordeEnv:
+    """The ParallelEnv (PettingZoo's classic factory name)."""
+    return WaterWorldHordeEnv(**kwargs)
+
+
+def env(**kwargs):
+    """The AEC form: ``parallel_to_aec(parallel_env(**kwargs))``."""
+    return parallel_to_aec(parallel_env(**kwargs))
+
+
+raw_env = parallel_env
