@@ -18,6 +18,7 @@ COMMAND_MODULES = [
     "experiments.report",
     "experiments.bench",
     "experiments.play",
+    "experiments.inspection",
 ]
 
 

@@ -1,0 +1,582 @@
+"""Look at what the horde has learnt: one learner, one map, the arbiter's field, a run's curve.
+
+The neoRL claim is that experience lives in many small value functions that
+can each be read on their own (Leikanger 2021).  This module draws them, over
+the board, in the frame the learners live in: the square the player's centre
+can occupy, ``[0, ex] x [0, ey]`` (pixels, y down as on the screen; the extent
+comes from the agent / checkpoint).  Each drawing has an array twin, so a
+notebook can compute with what it sees:
+
+- :func:`learner_value` -> ``V_k(s) = max_a Q_k(s, a)`` and the greedy thrust,
+  :func:`plot_learner` draws it as a heatmap with arrows, target cell outlined;
+- :func:`map_values` -> every learner of one map, :func:`plot_map` draws them
+  as N x N small multiples in ONE mosaic image (panel [r, c] is the learner of
+  cell [r, c]; one shared colour scale), which stays fast for N23's 529 panels;
+- :func:`superposed_field` -> the arbiter's ``Q_tot`` for given EoIs, per map
+  (``scale_N · Q_tot^N``, so the panels add up to the combined field) and
+  combined, :func:`plot_field` draws it (colour = max_a Q_tot, arrows = argmax):
+  the paper's "potential field across OVFs";
+- :func:`learning_curve` -> accumulated and smoothed per-step reward of one
+  run, :func:`plot_learning_curve` draws it (from ``OUT/<agent>/run_<i>.npz``,
+  a RunResult or a reward array).
+
+Figures have a fixed size in pixels (``figsize * DPI``, no tight bounding box),
+so a saved PNG's size is known in advance.  ``horde inspect`` is the CLI.
+Only the agent's public views (``table``, ``learner``, ``mapset``, ``q_field``)
+and the compiled cell lookup are used; nothing here is on the hot path.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import zipfile
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+DPI = 100
+# Thrust a as a unit vector (dx, dy) on the board, y pointing down
+# (docs/contracts.md: 0 up (-y), 1 left (-x), 2 right (+x), 3 down (+y)).
+THRUST_VECTORS = np.array([[0.0, -1.0], [-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+MAX_CURVE_POINTS = 3000  # points drawn per curve (the arrays keep every step)
+MAX_ARROWS_PER_AXIS = 16  # finer maps get every k-th arrow, or the arrows become a grey carpet
+GOOD_COLOUR = "#288c28"  # envs.waterworld.render's GOOD / BAD creep colours
+BAD_COLOUR = "#965f5f"
+
+
+def pyplot():
+    """matplotlib.pyplot, on Agg unless the user chose a backend (headless by default)."""
+    import matplotlib
+
+    if "MPLBACKEND" not in os.environ and "matplotlib.pyplot" not in __import__("sys").modules:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+# --------------------------------------------------------------------------- agents
+def load_agent(checkpoint):
+    """The NeoRLAgent saved in ``checkpoint`` (horde.checkpoint); ValueError with one clear line otherwise."""
+    from horde.agents import NeoRLAgent
+    from horde.checkpoint import CheckpointError, load
+
+    path = Path(checkpoint)
+    if not path.is_file():
+        raise ValueError(f"no checkpoint at {path}")
+    try:
+        agent = load(path)
+    except CheckpointError as exc:
+        hint = ""
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if "reward" in z.files:
+                    hint = " (it looks like a results file: use --curve)"
+        except Exception:  # noqa: BLE001 - the hint is best effort, the error stands
+            pass
+        raise ValueError(f"{exc}{hint}") from None
+    if not isinstance(agent, NeoRLAgent):
+        raise ValueError(f"{path}: a {agent.name} agent has no learners to inspect")
+    return agent
+
+
+def _agent(agent_or_path):
+    if isinstance(agent_or_path, (str, os.PathLike)):
+        return load_agent(agent_or_path)
+    if not hasattr(agent_or_path, "mapset"):
+        raise ValueError(f"expected a NeoRLAgent or a checkpoint path, got {type(agent_or_path).__name__}")
+    return agent_or_path
+
+
+def _map_n(agent, map_) -> int:
+    """Resolution of a map named 7, "7" or "N7" that the agent holds."""
+    from horde.nres import parse_map_name
+
+    if isinstance(map_, str):
+        s = map_.strip()
+        n = int(s) if s.isdigit() else parse_map_name(s)
+    elif isinstance(map_, (int, np.integer)) and not isinstance(map_, bool):
+        n = int(map_)
+    else:
+        raise ValueError(f"map must be N<k> or k, got {map_!r}")
+    agent.mapset.map_index(n)  # raises "no map N5 in N3+N7; maps are N3+N7"
+    return n
+
+
+def _decisive(q: np.ndarray) -> np.ndarray:
+    """bool[...]: the thrusts' values are not all equal (an argmax arrow means something)."""
+    return q.max(axis=-1) > q.min(axis=-1)
+
+
+# --------------------------------------------------------------------------- one learner
+@dataclass
+class LearnerView:
+    """One learner's value map on its grid (arrays indexed [row, col] of the agent's cell)."""
+
+    name: str
+    """``learner_<i>``."""
+    label: str
+    """``N7[r,c]``."""
+    n: int
+    """Resolution of the learner's map."""
+    target: tuple[int, int]
+    """(row, col) of the learner's own cell (its cumulant is 1 on arriving there)."""
+    value: np.ndarray
+    """float32[N, N]: V_k(s) = max_a Q_k(s, a)."""
+    greedy: np.ndarray
+    """int64[N, N]: argmax_a Q_k(s, a) (lowest thrust on ties)."""
+    decisive: np.ndarray
+    """bool[N, N]: False where all four thrusts are worth the same (no arrow drawn)."""
+    extent: tuple[float, float]
+    """(ex, ey): the square the map tiles, in pixels."""
+
+
+def learner_value(agent, learner) -> LearnerView:
+    """V_k, greedy thrust and target cell of a learner (``learner_<i>``, ``N7[r,c]`` or int)."""
+    agent = _agent(agent)
+    ms = agent.mapset
+    m, k = ms.locate(learner)
+    n = ms.resolutions[m]
+    q = np.asarray(agent.learner(learner))  # float32[N², 4]
+    return LearnerView(name=ms.learner_name(learner), label=ms.learner_label(learner), n=n,
+                       target=divmod(k, n), value=agent.value_map(learner),
+                       greedy=agent.policy_map(learner),
+                       decisive=_decisive(q).reshape(n, n), extent=tuple(agent.extent))
+
+
+def _cell_centres(n: int, extent) -> tuple[np.ndarray, np.ndarray]:
+    ex, ey = extent
+    xs = (np.arange(n) + 0.5) * ex / n
+    ys = (np.arange(n) + 0.5) * ey / n
+    return np.meshgrid(xs, ys)  # [row, col]
+
+
+def _arrows(ax, n, extent, greedy, mask, colour="white"):
+    """Unit arrows of the greedy thrust at the cell centres (every k-th cell on fine maps)."""
+    X, Y = _cell_centres(n, extent)
+    step = max(1, math.ceil(n / MAX_ARROWS_PER_AXIS))
+    sl = (slice(step // 2, None, step), slice(step // 2, None, step))
+    X, Y, g, ok = X[sl], Y[sl], greedy[sl], mask[sl]
+    if not ok.any():
+        return None
+    length = 0.6 * step * min(extent) / n
+    U = THRUST_VECTORS[g, 0] * length
+    V = THRUST_VECTORS[g, 1] * length
+    # angles/scale in data units, so arrows follow the y-down board (inverted axis)
+    return ax.quiver(X[ok] - U[ok] / 2, Y[ok] - V[ok] / 2, U[ok], V[ok], angles="xy",
+                     scale_units="xy", scale=1, color=colour, width=0.006, headwidth=4,
+                     headlength=4, headaxislength=3.5, pivot="tail")
+
+
+def _board_axes(ax, extent):
+    ex, ey = extent
+    ax.set_xlim(0, ex)
+    ax.set_ylim(ey, 0)  # y down, as on the board
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (pixels)")
+    ax.set_ylabel("y (pixels)")
+
+
+def plot_learner(agent, learner, *, arrows: bool = True, cmap: str = "viridis", ax=None):
+    """Heatmap of V_k(s) over the board, greedy-thrust arrows, target cell outlined in red.
+
+    Returns the Figure (6.4 x 5.2 in at DPI unless ``ax`` is given).
+    """
+    from matplotlib.patches import Rectangle
+
+    agent = _agent(agent)
+    view = learner_value(agent, learner)
+    plt = pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=DPI, layout="constrained")
+    else:
+        fig = ax.figure
+    ex, ey = view.extent
+    n = view.n
+    vmax = float(view.value.max()) if view.value.max() > 0 else 1.0
+    im = ax.imshow(view.value, extent=(0, ex, ey, 0), origin="upper", cmap=cmap, vmin=0.0,
+                   vmax=vmax, interpolation="nearest")
+    if arrows:
+        _arrows(ax, n, view.extent, view.greedy, view.decisive)
+    r, c = view.target
+    ax.add_patch(Rectangle((c * ex / n, r * ey / n), ex / n, ey / n, fill=False, edgecolor="red",
+                           linewidth=2.0))
+    _board_axes(ax, view.extent)
+    ax.set_title(f"{view.name} = {view.label}: V(s) = max_a Q(s, a)\n"
+                 f"{agent.name}, {agent.steps:,} steps learnt", fontsize=10)
+    fig.colorbar(im, ax=ax, shrink=0.85, label="V(s)")
+    return fig
+
+
+# --------------------------------------------------------------------------- one map
+def map_values(agent, map_) -> np.ndarray:
+    """float32[N, N, N, N]: ``V[tr, tc, r, c]`` = value of the learner of cell [tr, tc] at cell [r, c]."""
+    agent = _agent(agent)
+    n = _map_n(agent, map_)
+    t = agent.table(n)  # Q[s, a, k]
+    return t.max(axis=1).T.reshape(n, n, n, n)  # [k, s] -> [tr, tc, r, c]
+
+
+def mosaic(values: np.ndarray, gap: int = 1) -> np.ndarray:
+    """One image of N x N panels (``values[tr, tc]`` of N x N each), NaN gaps between panels.
+
+    Returns float32[N(N+g) - g, N(N+g) - g]: panel [tr, tc] starts at row tr(N+g), col tc(N+g).
+    """
+    n = values.shape[0]
+    p = n + gap
+    big = np.full((n, p, n, p), np.nan, dtype=np.float32)
+    big[:, :n, :, :n] = values.transpose(0, 2, 1, 3)  # [tr, tc, r, c] -> [tr, r, tc, c]
+    side = n * p - gap
+    return big.reshape(n * p, n * p)[:side, :side]
+
+
+def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0):
+    """All learners of one map as N x N small multiples with a shared colour scale.
+
+    Panel [r, c] is the value map V_k of the learner whose target is cell [r, c]
+    (so the mosaic is laid out like the board), each panel's own target cell
+    outlined.  Returns the Figure (``size_in + 1.2`` x ``size_in`` inches at DPI).
+    """
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    agent = _agent(agent)
+    n = _map_n(agent, map_)
+    vals = map_values(agent, n)
+    img = mosaic(vals, gap=1)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(size_in + 1.2, size_in), dpi=DPI, layout="constrained")
+    cm = plt.get_cmap(cmap).with_extremes(bad="white")  # the gaps between panels
+    vmax = float(np.nanmax(img)) if np.nanmax(img) > 0 else 1.0
+    side = img.shape[0]
+    im = ax.imshow(img, cmap=cm, vmin=0.0, vmax=vmax, interpolation="nearest",
+                   extent=(0, side, side, 0))
+    p = n + 1
+    rects = [Rectangle((tc * p + tc, tr * p + tr), 1, 1) for tr in range(n) for tc in range(n)]
+    ax.add_collection(PatchCollection(rects, facecolor="none", edgecolor="red",
+                                      linewidth=max(0.3, 1.5 * 7 / n)))
+    ticks = np.arange(n) * p + n / 2
+    every = max(1, math.ceil(n / 12))
+    ax.set_xticks(ticks[::every], [str(i) for i in range(0, n, every)])
+    ax.set_yticks(ticks[::every], [str(i) for i in range(0, n, every)])
+    ax.tick_params(length=0, labelsize=8)
+    ax.set_xlabel("target column (panel)")
+    ax.set_ylabel("target row (panel)")
+    ax.set_title(f"N{n}: the {n * n} learners' V_k(s) = max_a Q_k(s, a), shared colour scale\n"
+                 f"panel = target cell (outlined red); {agent.name}, {agent.steps:,} steps",
+                 fontsize=10)
+    fig.colorbar(im, ax=ax, shrink=0.85, label="V_k(s)")
+    return fig
+
+
+# --------------------------------------------------------------------------- the arbiter's field
+def parse_eoi(text: str) -> tuple[float, float, float]:
+    """``"X,Y,W"`` (or ``"X,Y"``, W = +1) -> (x, y, w): an EoI at pixel (x, y) with weight w."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) not in (2, 3):
+        raise ValueError(f"bad --eoi {text!r}: expected X,Y,W such as 120,80,+1 (W = +1 GOOD, -1 BAD)")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise ValueError(f"bad --eoi {text!r}: X, Y and W must be numbers, e.g. 120,80,-1") from None
+    if not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"bad --eoi {text!r}: X, Y and W must be finite")
+    if len(vals) == 2:
+        vals.append(1.0)
+    return vals[0], vals[1], vals[2]
+
+
+def board_size(extent) -> tuple[int, int]:
+    """(W, H) of the board whose player square is ``extent``: ex = W - 2r, ey = H - 2r, r = round(0.047 W)."""
+    ex, ey = (float(v) for v in extent)
+    w = int(ex)
+    while w - 2 * int(round(0.047 * w)) < ex:  # GameParams.radius depends on W only
+        w += 1
+    return w, int(round(ey)) + 2 * int(round(0.047 * w))
+
+
+def _eoi_array(eois, extent) -> np.ndarray:
+    if isinstance(eois, str):
+        eois = [eois]
+    rows = [parse_eoi(e) if isinstance(e, str) else e for e in eois]
+    e = np.asarray(rows, dtype=np.float64)
+    if e.ndim == 1 and e.size in (2, 3):
+        e = e[None, :]
+    if e.size == 0:
+        raise ValueError("the field needs at least one EoI: --eoi X,Y,W (W = +1 GOOD, -1 BAD)")
+    if e.ndim != 2 or e.shape[1] not in (2, 3):
+        raise ValueError(f"EoIs must be rows (x, y, w) or (x, y), got shape {e.shape}")
+    if e.shape[1] == 2:
+        e = np.concatenate([e, np.ones((e.shape[0], 1))], axis=1)
+    if not np.isfinite(e).all():
+        raise ValueError("EoI coordinates and weights must be finite")
+    W, H = board_size(extent)
+    bad = (e[:, 0] < 0) | (e[:, 0] > W) | (e[:, 1] < 0) | (e[:, 1] > H)
+    if bad.any():
+        x, y, _ = e[np.argmax(bad)]
+        raise ValueError(f"EoI at ({x:g}, {y:g}) is off the {W} x {H} board (pixels, 0..{W}, 0..{H})")
+    return np.ascontiguousarray(e)
+
+
+@dataclass
+class Field:
+    """The arbiter's superposed Q_tot for a set of EoIs (arrays indexed [row, col, thrust])."""
+
+    eois: np.ndarray
+    """float64[C, 3]: rows (x, y, w)."""
+    per_map: dict
+    """N -> float64[N, N, 4]: ``scale_N · Σ_i w_i Q_N[s, a, cell_N(EoI_i)]`` over that map's cells."""
+    combined: np.ndarray
+    """float64[R, R, 4]: Q_tot = Σ_maps of the above, at the centres of an R x R grid."""
+    resolution: int
+    """R (default: the finest map, where Q_tot is exactly ``agent.q_field``)."""
+    extent: tuple[float, float]
+
+
+def _bins(u: np.ndarray, e: float, n: int) -> np.ndarray:
+    # the formula of horde.nres.axis_bin, vectorised: floor(u / extent * n), clipped
+    return np.clip(np.floor(u / e * n), 0, n - 1).astype(np.int64)
+
+
+def superposed_field(agent, eois, resolution: int | None = None) -> Field:
+    """Q_tot for EoIs ``eois`` (rows (x, y, w), or strings "X,Y,W"), per map and combined.
+
+    The per-map arrays are the maps' scaled contributions, so their sum, sampled
+    at any point, is the agent's Q_tot there (neorl-method.md, "Arbiter").
+    """
+    agent = _agent(agent)
+    e = _eoi_array(eois, agent.extent)
+    ex, ey = agent.extent
+    per_map = {}
+    for m, pm in enumerate(agent.mapset.maps):
+        n = pm.n
+        k = np.array([pm.cell(x, y) for x, y, _ in e], dtype=np.int64)
+        t = agent.table(n)  # float32[K, 4, K]
+        q = np.einsum("sai,i->sa", t[:, :, k].astype(np.float64), e[:, 2])
+        per_map[n] = float(agent.scales[m]) * q.reshape(n, n, 4)
+    r = int(resolution) if resolution is not None else max(agent.resolutions)
+    if r < 1:
+        raise ValueError(f"resolution must be >= 1, got {resolution!r}")
+    X, Y = _cell_centres(r, agent.extent)
+    combined = np.zeros((r, r, 4), dtype=np.float64)
+    for n, q in per_map.items():
+        combined += q[_bins(Y, ey, n), _bins(X, ex, n)]
+    return Field(eois=e, per_map=per_map, combined=combined, resolution=r, extent=tuple(agent.extent))
+
+
+def _field_panel(ax, q, extent, eois, title, cmap="RdBu_r"):
+    n = q.shape[0]
+    ex, ey = extent
+    v = q.max(axis=-1)
+    m = float(np.abs(v).max()) or 1.0
+    im = ax.imshow(v, extent=(0, ex, ey, 0), origin="upper", cmap=cmap, vmin=-m, vmax=m,
+                   interpolation="nearest")
+    _arrows(ax, n, extent, q.argmax(axis=-1), _decisive(q), colour="black")
+    good = eois[:, 2] > 0
+    ax.scatter(eois[good, 0], eois[good, 1], s=90, marker="o", facecolor=GOOD_COLOUR,
+               edgecolor="white", linewidth=1.5, zorder=3, clip_on=False)
+    ax.scatter(eois[~good, 0], eois[~good, 1], s=90, marker="o", facecolor=BAD_COLOUR,
+               edgecolor="white", linewidth=1.5, zorder=3, clip_on=False)
+    _board_axes(ax, extent)
+    ax.set_title(title, fontsize=9)
+    return im
+
+
+def plot_field(agent, eois, *, resolution: int | None = None, per_map: bool = True):
+    """The arbiter's potential field: colour = max_a Q_tot, arrows = argmax_a Q_tot.
+
+    One panel per map (its scaled contribution) and one for the combined field
+    (only the combined one for a single-map agent).  EoIs: green GOOD (w > 0),
+    brown BAD.  Returns the Figure (4.6 x 4.4 in per panel at DPI).
+    """
+    agent = _agent(agent)
+    f = superposed_field(agent, eois, resolution)
+    panels = []
+    if per_map and len(f.per_map) > 1:
+        scale = agent.config.scale
+        panels += [(q, f"N{n}: {agent.scales[i]:g} · Q_tot^N{n}  (scale={scale})")
+                   for i, (n, q) in enumerate(f.per_map.items())]
+    panels.append((f.combined, f"combined Q_tot of {agent.name}\n(sampled on {f.resolution} x "
+                               f"{f.resolution} cell centres)"))
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.4), dpi=DPI,
+                             squeeze=False, layout="constrained")
+    for i, (ax, (q, title)) in enumerate(zip(axes[0], panels)):
+        im = _field_panel(ax, q, f.extent, f.eois, title)
+        fig.colorbar(im, ax=ax, shrink=0.8, label="max_a Q_tot" if i == len(panels) - 1 else None)
+        if i:
+            ax.set_ylabel("")
+    desc = ", ".join(f"({x:g}, {y:g}, {w:+g})" for x, y, w in f.eois)
+    fig.suptitle(f"superposed field for EoIs {desc}; {agent.steps:,} steps learnt", fontsize=10)
+    return fig
+
+
+# --------------------------------------------------------------------------- one run's curve
+def _reward_of(source) -> tuple[np.ndarray, str]:
+    if isinstance(source, (str, os.PathLike)):
+        from experiments.store import load_run
+
+        path = Path(source)
+        if not path.is_file():
+            raise ValueError(f"no results file at {path}")
+        if not zipfile.is_zipfile(path):  # np.load would take other bytes for a pickle
+            raise ValueError(f"{path}: unreadable results file (not an .npz archive)")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                files = z.files
+        except Exception as exc:  # noqa: BLE001 - unreadable: say so in one line
+            raise ValueError(f"{path}: unreadable results file ({type(exc).__name__})") from None
+        if "tables" in files and "reward" not in files:
+            raise ValueError(f"{path} is an agent checkpoint and holds no rewards; give "
+                             "OUT/<agent>/run_<i>.npz")
+        d = load_run(path)
+        return np.asarray(d["reward"]), f"{d['agent']} run {d['run']} (seed {d['seed']})"
+    if hasattr(source, "reward"):
+        return np.asarray(source.reward), "run"
+    return np.asarray(source), "run"
+
+
+def learning_curve(source, window: int | None = None):
+    """(t, accumulated, smooth): the run's accumulated reward and its trailing moving average.
+
+    source: ``OUT/<agent>/run_<i>.npz``, a RunResult, or a reward array (int8[steps]).
+    t: int64[steps] (1-based); accumulated: int64[steps]; smooth: float64[steps],
+    the mean reward of the last ``window`` steps (fewer at the start); window
+    defaults to steps / 30, at least 1.
+    """
+    reward, _ = _reward_of(source)
+    if reward.ndim != 1 or reward.size == 0:
+        raise ValueError(f"reward must be a non-empty 1-d array, got shape {reward.shape}")
+    steps = reward.size
+    w = max(1, steps // 30) if window is None else int(window)
+    if w < 1:
+        raise ValueError(f"window must be >= 1, got {window!r}")
+    c = np.concatenate([[0], np.cumsum(reward, dtype=np.int64)])
+    t = np.arange(1, steps + 1)
+    lo = np.maximum(t - w, 0)
+    smooth = (c[t] - c[lo]) / (t - lo)
+    return t, c[1:], smooth
+
+
+def plot_learning_curve(source, window: int | None = None, label: str | None = None):
+    """Accumulated reward (top) and smoothed reward per step (bottom) of one run. Figure 7 x 5.6 in."""
+    reward, what = _reward_of(source)
+    t, acc, smooth = learning_curve(reward, window)
+    w = max(1, reward.size // 30) if window is None else int(window)
+    plt = pyplot()
+    fig, (a0, a1) = plt.subplots(2, 1, figsize=(7, 5.6), dpi=DPI, sharex=True,
+                                 layout="constrained")
+    idx = np.unique(np.linspace(0, t.size - 1, min(t.size, MAX_CURVE_POINTS)).astype(np.int64))
+    t, acc, smooth = t[idx], acc[idx], smooth[idx]  # thinned: a line of 150,000 points draws slowly
+    a0.plot(t, acc, lw=1.3, color="tab:red")
+    a0.axhline(0, color="grey", lw=0.5)
+    a0.set_ylabel("accumulated reward")
+    a0.set_title(f"{label or what}: {reward.size:,} steps, total {int(acc[-1]):+,}", fontsize=10)
+    a1.plot(t, smooth, lw=1.0, color="tab:blue")
+    a1.axhline(0, color="grey", lw=0.5)
+    a1.set_ylabel(f"reward per step\n(mean of last {w:,})")
+    a1.set_xlabel("time steps")
+    for a in (a0, a1):
+        a.grid(alpha=0.3)
+    return fig
+
+
+# --------------------------------------------------------------------------- saving and the CLI
+def save_figure(fig, path) -> Path:
+    """Write ``fig`` as PNG at DPI (fixed size: figsize x DPI pixels) and close it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    pyplot().close(fig)
+    return path
+
+
+def _stem(checkpoint: Path) -> str:
+    name = checkpoint.name
+    return name[:-4] if name.endswith(".npz") else checkpoint.stem
+
+
+def _default_out(path: Path, what: str) -> Path:
+    return path.with_name(f"{_stem(path)}.{what}.png")
+
+
+def _field_name(eois: np.ndarray) -> str:
+    if len(eois) <= 4:
+        return "field_" + "_".join(f"{x:g}x{y:g}{w:+g}" for x, y, w in eois)
+    return f"field_{len(eois)}eois_{zlib.crc32(eois.tobytes()) & 0xFFFFFFFF:08x}"
+
+
+def inspect_command(args) -> Path:
+    """What ``horde inspect`` does; returns the path written."""
+    path = Path(args.path)
+    modes = [m for m in ("learner", "map", "curve") if getattr(args, m) not in (None, False)]
+    field = bool(args.field or args.eoi)
+    if args.eoi and modes:
+        raise ValueError("--eoi goes with --field, not with --" + modes[0])
+    if field:
+        modes.append("field")
+    if len(modes) > 1:
+        raise ValueError(f"choose one of --learner, --map, --field, --curve (got {', '.join(modes)})")
+    if not modes:
+        raise ValueError("choose what to draw: --learner NAME, --map N, --field --eoi X,Y,W ..., "
+                         "or --curve (for OUT/<agent>/run_<i>.npz)")
+    mode = modes[0]
+    if mode == "curve":
+        fig = plot_learning_curve(path, args.window)
+        what = f"curve_w{args.window}" if args.window else "curve"
+    else:
+        agent = load_agent(path)
+        if mode == "learner":
+            name = agent.mapset.learner_name(args.learner)
+            label = agent.mapset.learner_label(args.learner)
+            fig = plot_learner(agent, args.learner)
+            what = f"{name}_{re.sub(r'[^0-9A-Za-z]+', '-', label).strip('-')}"
+        elif mode == "map":
+            n = _map_n(agent, args.map)
+            fig = plot_map(agent, n)
+            what = f"map_N{n}"
+        else:
+            if not args.eoi:
+                raise ValueError("--field needs at least one --eoi X,Y,W (W = +1 GOOD, -1 BAD)")
+            e = _eoi_array(args.eoi, agent.extent)
+            fig = plot_field(agent, e, resolution=args.resolution)
+            what = _field_name(e)
+    out = Path(args.out) if args.out else _default_out(path, what)
+    save_figure(fig, out)
+    print(out)
+    return out
+
+
+def main(args) -> int:
+    inspect_command(args)
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "inspect", help="draw one learner, a whole map, the arbiter's field, or a run's curve",
+        description="Draw what a checkpointed agent has learnt: one learner's value map "
+                    "(--learner learner_123 or N7[3,4]), all learners of a map (--map 7), the "
+                    "arbiter's superposed field for given EoIs (--field --eoi X,Y,+1 --eoi "
+                    "X,Y,-1), or the learning curve of a results file (--curve). Writes a PNG "
+                    "(default: next to the input, with a descriptive name) and prints its path.")
+    p.add_argument("path", metavar="CHECKPOINT",
+                   help="an agent checkpoint (.npz from horde.checkpoint / horde run "
+                        "--checkpoint), or OUT/<agent>/run_<i>.npz with --curve")
+    p.add_argument("--learner", default=None, help="learner_<i> or N<k>[row,col]")
+    p.add_argument("--map", default=None, help="a map of the agent: 7 or N7")
+    p.add_argument("--field", action="store_true", help="the arbiter's superposed field")
+    p.add_argument("--eoi", action="append", default=[], metavar="X,Y,W",
+                   help="an element of interest at pixel (X, Y) with weight W (+1 GOOD, -1 BAD); "
+                        "repeat for several")
+    p.add_argument("--resolution", type=int, default=None,
+                   help="with --field: sample the combined field on an R x R grid (default: the "
+                        "finest map)")
+    p.add_argument("--curve", action="store_true", help="learning curve of a results file")
+    p.add_argument("--window", type=int, default=None,
+                   help="with --curve: moving-average window in steps (default steps / 30)")
+    p.add_argument("--out", default=None, help="PNG to write (default: next to the input)")
+    p.set_defaults(func=main)
