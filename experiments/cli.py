@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "experiments.bench",
     "experiments.play",
     "experiments.inspection",
+    "experiments.animate",
 ]
 
 
