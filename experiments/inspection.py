@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import sys
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -51,7 +52,7 @@ def pyplot():
     """matplotlib.pyplot, on Agg unless the user chose a backend (headless by default)."""
     import matplotlib
 
-    if "MPLBACKEND" not in os.environ and "matplotlib.pyplot" not in __import__("sys").modules:
+    if "MPLBACKEND" not in os.environ and "matplotlib.pyplot" not in sys.modules:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -233,13 +234,17 @@ def mosaic(values: np.ndarray, gap: int = 1) -> np.ndarray:
     return big.reshape(n * p, n * p)[:side, :side]
 
 
-def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0):
+def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0, power: float = 1.0):
     """All learners of one map as N x N small multiples with a shared colour scale.
 
     Panel [r, c] is the value map V_k of the learner whose target is cell [r, c]
     (so the mosaic is laid out like the board), each panel's own target cell
-    outlined.  Returns the Figure (``size_in + 1.2`` x ``size_in`` inches at DPI).
+    outlined.  ``power`` < 1 (e.g. 0.5) stretches the colours of small values
+    (a PowerNorm), which shows the γ^distance fall-off on fine maps.  Returns
+    the Figure (``size_in + 1.2`` x ``size_in`` inches at DPI).
     """
+    from matplotlib.colors import Normalize, PowerNorm
+
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Rectangle
 
@@ -252,8 +257,10 @@ def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0):
     cm = plt.get_cmap(cmap).with_extremes(bad="white")  # the gaps between panels
     vmax = float(np.nanmax(img)) if np.nanmax(img) > 0 else 1.0
     side = img.shape[0]
-    im = ax.imshow(img, cmap=cm, vmin=0.0, vmax=vmax, interpolation="nearest",
-                   extent=(0, side, side, 0))
+    if not (power > 0 and math.isfinite(power)):
+        raise ValueError(f"power must be a positive number, got {power!r}")
+    norm = Normalize(0.0, vmax) if power == 1 else PowerNorm(power, 0.0, vmax)
+    im = ax.imshow(img, cmap=cm, norm=norm, interpolation="nearest", extent=(0, side, side, 0))
     p = n + 1
     rects = [Rectangle((tc * p + tc, tr * p + tr), 1, 1) for tr in range(n) for tc in range(n)]
     ax.add_collection(PatchCollection(rects, facecolor="none", edgecolor="red",
@@ -536,8 +543,8 @@ def inspect_command(args) -> Path:
             what = f"{name}_{re.sub(r'[^0-9A-Za-z]+', '-', label).strip('-')}"
         elif mode == "map":
             n = _map_n(agent, args.map)
-            fig = plot_map(agent, n)
-            what = f"map_N{n}"
+            fig = plot_map(agent, n, power=args.power)
+            what = f"map_N{n}" + (f"_power{args.power:g}" if args.power != 1 else "")
         else:
             if not args.eoi:
                 raise ValueError("--field needs at least one --eoi X,Y,W (W = +1 GOOD, -1 BAD)")
@@ -568,6 +575,8 @@ def register(sub) -> None:
                         "--checkpoint), or OUT/<agent>/run_<i>.npz with --curve")
     p.add_argument("--learner", default=None, help="learner_<i> or N<k>[row,col]")
     p.add_argument("--map", default=None, help="a map of the agent: 7 or N7")
+    p.add_argument("--power", type=float, default=1.0,
+                   help="with --map: colour scale exponent (e.g. 0.5 brings out small values)")
     p.add_argument("--field", action="store_true", help="the arbiter's superposed field")
     p.add_argument("--eoi", action="append", default=[], metavar="X,Y,W",
                    help="an element of interest at pixel (X, Y) with weight W (+1 GOOD, -1 BAD); "
