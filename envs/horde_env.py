@@ -4,9 +4,9 @@ A neoRL agent is a multi-agent system (Leikanger 2021): one learner per cell of 
 NRES map, each with its own reward signal (the place-cell cumulant ``c_k = [s' == k]``,
 neorl-method.md), and an arbiter whose thrust moves the one body in WaterWorld. This
 module exposes exactly that to PettingZoo-speaking code. One idea: the env is a thin
-door onto the compiled kernels — each ``step`` is one compiled call that plays the
-game step (``envs.waterworld.core.env_step``, the Gymnasium env's kernel) and looks the
-body up in every map (``horde.nres.cells_of``, the learners' own lookup); the dicts of
+door onto the compiled kernels — each ``step`` plays one compiled game step
+(``envs.waterworld.core.env_step``, the Gymnasium env's kernel) and looks the body up
+in every map (``horde.nres.cells_of``, the learners' own lookup); the dicts of
 ~600 entries around it are built by copying prepared dicts and touching only what
 changed, so the API costs microseconds, not a loop over learners. No rule is written
 here. The learners' Q-tables are not the env's business: a policy (for instance
@@ -22,7 +22,6 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
-from numba import njit
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
@@ -70,21 +69,6 @@ class LearnerInfo(dict):
 
     def __deepcopy__(self, memo):
         return self
-
-
-@njit(cache=True)
-def horde_step(kp, player, creeps, action, rng, continuing, ns, ex, ey, out_obs, out_info,
-               next_cells, cells):
-    """One env step in one compiled call: the game step, then the body's cells.
-
-    Returns ``(reward, status)`` of ``env_step``; writes ``next_cells: int64[M]`` (the
-    post-move cells, before any new deal: the learners' s') and ``cells: int64[M]``
-    (the cells of the body as the observation shows it, after any new deal).
-    """
-    reward, status = env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info)
-    cells_of(out_info[0], out_info[1], ns, ex, ey, next_cells)
-    cells_of(player[0], player[1], ns, ex, ey, cells)
-    return reward, status
 
 
 def _check_resolutions(resolutions, params: GameParams) -> tuple[int, ...]:
@@ -324,9 +308,13 @@ class WaterWorldHordeEnv(ParallelEnv):
             raise RuntimeError("step() called before reset() or after every agent finished: "
                                "call reset()")
         action = self._check_actions(actions)
-        reward, status = horde_step(self._kp, self._player, self._creeps, action, self._rng,
-                                    self._continuing, self._ns, self._ex, self._ey, self._obs,
-                                    self._info, self._next_cells, self._cells)
+        # The Gymnasium env's compiled step, then the learners' own cell lookup: first of
+        # the post-move position (before any new deal: s', what pays), then of the body
+        # as observed. Plain calls of the kernels, so no compiled cache here can go stale.
+        reward, status = env_step(self._kp, self._player, self._creeps, action, self._rng,
+                                  self._continuing, self._obs, self._info)
+        cells_of(self._info[0], self._info[1], self._ns, self._ex, self._ey, self._next_cells)
+        cells_of(self._player[0], self._player[1], self._ns, self._ex, self._ey, self._cells)
         self._cycles += 1
         transition = status != DEAD_BOARD
         over = status != PLAY_ON
@@ -384,19 +372,20 @@ class WaterWorldHordeEnv(ParallelEnv):
         if ARBITER not in actions:
             raise ValueError(f"actions must hold {ARBITER!r}: the arbiter's thrust moves the body")
         action = self._arbiter_action(actions[ARBITER])
-        full = len(actions) == len(self.possible_agents)
-        if not (actions.keys() == self._agent_set if full else actions.keys() <= self._agent_set):
+        recorded = None
+        if len(actions) == len(self.possible_agents):
+            # The usual case, every agent answered: one C-level pass. With as many keys as
+            # agents, a missing learner (KeyError) means an unknown key, reported below.
+            get = self._get_learner_actions
+            try:
+                values = get(actions) if get is not None else (actions[self.learner_names[0]],)
+                recorded = np.fromiter(values, np.int64, self._num_learners)
+            except (KeyError, TypeError, ValueError, OverflowError):
+                recorded = None  # the careful path says what is wrong
+        if recorded is None and not actions.keys() <= self._agent_set:
             unknown = ", ".join(sorted(map(repr, actions.keys() - self._agent_set)))
             raise ValueError(f"unknown agent(s) {unknown} in actions: agents are {ARBITER!r} "
                              f"and {self.mapset.valid_range()}")
-        recorded = None
-        if full:
-            get = self._get_learner_actions
-            values = get(actions) if get is not None else (actions[self.learner_names[0]],)
-            try:  # the usual case, every learner answered: one C-level pass
-                recorded = np.fromiter(values, np.int64, self._num_learners)
-            except (TypeError, ValueError, OverflowError):
-                recorded = None  # e.g. a None among them: the careful path says what is wrong
         if recorded is None:
             recorded = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
             index = self._learner_index
