@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "experiments.play",
     "experiments.inspection",
     "experiments.animate",
+    "experiments.pettingzoo_demo",
 ]
 
 

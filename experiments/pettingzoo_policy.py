@@ -1,0 +1,280 @@
+"""A horde policy that plays ``horde/waterworld_horde-v0`` through PettingZoo's dicts only.
+
+The one idea: the neoRL agent *is* the multi-agent system the env exposes, so a policy
+that reads each agent's observation, reward and info from the dicts and answers in the
+actions dict must reproduce the fast loop of :mod:`experiments.run` exactly — and it
+does, step for step, for the same seed. Every learner learns from its own observation
+(its cell s, then s'), its own reward (its cumulant c_k) and the body's action; the
+arbiter reads its own observation (the game state), superposes the learners'
+Q-vectors with horde's compiled kernel (``horde.arbiter.act``) and answers for
+``arbiter_0``; each learner answers with the thrust it would itself choose (greedy on
+its own Q_k, lowest thrust on ties: it never draws, so the arbiter's random stream is
+the fast loop's). The tables stay horde's: one flat float32 buffer of ``Q[s, a, k]``
+owned by a :class:`horde.agents.NeoRLAgent`, so that checkpoints, ``value_map`` and
+friends work on a policy trained here. The only kernel written here is the learner
+update in its Horde (GVF) form with the cumulant taken from the reward dict,
+``y = c + γ (1 − c) max_a' Q(s', a')``; with the env's place-cell rewards it is bit for
+bit ``horde.learners.update_map`` (tested), and with any other rewards (a wrapper's) it
+learns what the dicts say.
+"""
+from __future__ import annotations
+
+from operator import itemgetter
+
+import numpy as np
+from numba import njit
+
+from horde._jit import source_salt
+from horde.agents import AgentConfig, NeoRLAgent
+from horde.arbiter import act as arbiter_act
+from horde.learners import NUM_THRUSTS
+
+ARBITER = "arbiter_0"
+
+
+def _build_kernels(salt):
+    """The policy's kernels; their numba cache keyed to the horde files they inline."""
+
+    @njit(cache=True)
+    def learn_cumulants(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamma,
+                        terminate):
+        """One Q-learning update for each of L learners from its own transition and cumulant.
+
+        q: float32[total] flat tables; for learner i: base[i] (int64) where its map's table
+        ``Q[s, a, k]`` starts, num_cells[i] = K = N², cell[i] = its k; s_tm1[i], s_t[i]:
+        int64 its observations before / after; a_tm1: int64 the body's thrust; c_t[i]:
+        float32 its reward; alpha, gamma: float32; terminate: bool.
+        ``y = c + γ (1 − c) max_a' Q[s_t, a', k]`` (or ``c + γ max`` without termination);
+        ``Q[s_tm1, a_tm1, k] += α (y − Q[s_tm1, a_tm1, k])`` — in float32, the operations of
+        ``horde.learners.update_map`` in its order, so c = [k == s_t] gives its bits.
+        """
+        salt  # cache key (horde._jit): recompile when an inlined kernel changes
+        one = np.float32(1.0)
+        for i in range(base.shape[0]):
+            K = num_cells[i]
+            k = cell[i]
+            r = base[i] + s_t[i] * NUM_THRUSTS * K + k
+            m = q[r]
+            v = q[r + K]
+            if v > m:
+                m = v
+            v = q[r + 2 * K]
+            if v > m:
+                m = v
+            v = q[r + 3 * K]
+            if v > m:
+                m = v
+            c = c_t[i]
+            if terminate:
+                y = c + gamma * (one - c) * m
+            else:
+                y = c + gamma * m
+            w = base[i] + (s_tm1[i] * NUM_THRUSTS + a_tm1) * K + k
+            q_tm1 = q[w]
+            q[w] = q_tm1 + alpha * (y - q_tm1)
+
+    @njit(cache=True)
+    def horde_act(obs, w_good, w_bad, eois, q, qoff, ns, ex, ey, scales, epsilon, rng, s, qtot,
+                  base, num_cells, cell, s_learners, learner_actions, changed):
+        """The arbiter's thrust from its observation, and each learner's own greedy thrust.
+
+        obs: float64[4 + 3C] the arbiter's observation; eois: float64[C, 3] scratch, filled
+        with (x, y, w) per creep, w = w_good / w_bad by kind; s: int64[M], qtot: float64[4]
+        scratch (written: the arbiter's cells and Q_tot). Learner i answers
+        ``argmax_a Q[s_learners[i], a, cell[i]]`` (lowest thrust on ties, no draw) into
+        learner_actions: int64[L], whose entries that changed are listed in changed[:n].
+        Returns ``(the arbiter's thrust (horde.arbiter.act), n)``.
+        """
+        salt  # cache key (horde._jit): recompile when an inlined kernel changes
+        for j in range(eois.shape[0]):
+            eois[j, 0] = obs[4 + 3 * j]
+            eois[j, 1] = obs[5 + 3 * j]
+            eois[j, 2] = w_good if obs[6 + 3 * j] > 0.0 else w_bad
+        a = arbiter_act(q, qoff, ns, ex, ey, obs[0], obs[1], eois, scales, epsilon, rng, s, qtot)
+        n = 0
+        for i in range(base.shape[0]):
+            K = num_cells[i]
+            r = base[i] + s_learners[i] * NUM_THRUSTS * K + cell[i]
+            best = q[r]
+            best_a = 0
+            for b in range(1, NUM_THRUSTS):
+                v = q[r + b * K]
+                if v > best:
+                    best = v
+                    best_a = b
+            if learner_actions[i] != best_a:
+                learner_actions[i] = best_a
+                changed[n] = i
+                n += 1
+        return a, n
+
+    return learn_cumulants, horde_act
+
+
+learn_cumulants, horde_act = _build_kernels(source_salt("horde.nres", "horde.learners",
+                                                        "horde.arbiter"))
+
+
+class HordePolicy:
+    """NeoRL's horde as a PettingZoo policy for :class:`envs.horde_env.WaterWorldHordeEnv`.
+
+    env: the env (read once, for its agent names, the learners' maps and cells, the
+    board's extent and the creeps' rewards — never its state); config: the agent's
+    ``AgentConfig`` (its maps must be the env's); seed: the run seed (the arbiter draws
+    from ``horde.agents.agent_generator(seed)``) or rng.
+
+    Per step: ``actions = policy.act(observations)``, then after ``env.step``:
+    ``policy.learn(observations, rewards, infos)``; after ``env.reset``:
+    ``policy.reset(observations, infos)``. Learners read their s' from their
+    observation, or from their info's ``next_cell`` on the steps whose arbiter info
+    reports a board reset or no transition (only then do they differ; a dead board
+    teaches nothing). ``agent`` is the underlying :class:`NeoRLAgent` (tables, views,
+    checkpoints); ``arrow`` the last Q_tot direction (dx, dy) for the env's
+    ``render_arrow``.
+    """
+
+    def __init__(self, env, config: AgentConfig | str | None = None, seed=None, *, rng=None):
+        if config is None:
+            config = AgentConfig(name="+".join(f"N{n}" for n in env.resolutions))
+        elif isinstance(config, str):
+            config = AgentConfig(name=config)
+        if not isinstance(config, AgentConfig) or config.is_brownian:
+            raise ValueError("HordePolicy needs a neoRL AgentConfig (maps), got "
+                             f"{getattr(config, 'name', config)!r}")
+        if tuple(config.resolutions) != tuple(env.resolutions):
+            raise ValueError(f"the policy's maps {config.name} must be the env's maps "
+                             f"{'+'.join(f'N{n}' for n in env.resolutions)}")
+        p = env.params
+        if p.noop:
+            raise ValueError("the neoRL arbiter uses the four thrusts only: make the env "
+                             "with noop=False")
+        self.config = config
+        self.agent = NeoRLAgent(config.resolutions, alpha=config.alpha, gamma=config.gamma,
+                                terminate=config.terminate, scale=config.scale,
+                                epsilon=config.epsilon, extent=p.extent, seed=seed, rng=rng,
+                                eoi_weights=(p.reward_good, p.reward_bad))
+        a = self.agent
+        self.learner_names = [name for name in env.possible_agents if name != ARBITER]
+        self.agent_names = [ARBITER] + self.learner_names
+        num = len(self.learner_names)
+        res = list(config.resolutions)
+        self._base = np.zeros(num, dtype=np.int64)
+        self._num_cells = np.zeros(num, dtype=np.int64)
+        self._cell = np.zeros(num, dtype=np.int64)
+        for i, name in enumerate(self.learner_names):
+            n, row, col = env.learner_location(name)  # the env's public lookup
+            m = res.index(n)
+            self._base[i] = a.qoff[m]
+            self._num_cells[i] = n * n
+            self._cell[i] = row * n + col
+        self._get = itemgetter(*self.learner_names) if num > 1 else (
+            lambda d, _n=self.learner_names[0]: (d[_n],))
+        self._next_cell = itemgetter("next_cell")
+        self._transition = itemgetter("transition")
+        self._ex, self._ey = (float(v) for v in p.extent)
+        self._w_good, self._w_bad = float(p.reward_good), float(p.reward_bad)
+        self._eois = np.zeros((p.num_creeps, 3), dtype=np.float64)
+        # The learners' answers change a few at a time: a kept dict, updated where they did.
+        self._learner_actions = np.full(num, -1, dtype=np.int64)
+        self._changed = np.zeros(num, dtype=np.int64)
+        self._actions = dict.fromkeys(self.agent_names, 0)
+        self._arbiter_cells = np.zeros(len(res), dtype=np.int64)
+        self._qtot = np.zeros(NUM_THRUSTS, dtype=np.float64)
+        self._s = None  # each learner's current observation (its cell)
+        self._a = None  # the thrust the arbiter sent
+
+    # -- reading the dicts -------------------------------------------------------
+    def _cells(self, observations) -> np.ndarray:
+        """int64[L]: each learner's own observation (its map's cell of the body)."""
+        return np.fromiter(self._get(observations), np.int64, len(self.learner_names))
+
+    def reset(self, observations, infos=None) -> None:
+        """Start an episode from the reset observations (the tables are kept)."""
+        self._s = self._cells(observations)
+        self._a = None
+
+    def act(self, observations) -> dict:
+        """The actions dict: the arbiter's thrust for ``arbiter_0``, every learner's own."""
+        if self._s is None:
+            self.reset(observations)
+        a = self.agent
+        action, n = horde_act(observations[ARBITER], self._w_good, self._w_bad, self._eois,
+                              a.q, a.qoff, a.ns, self._ex, self._ey, a.scales,
+                              a.config.epsilon, a.rng, self._arbiter_cells, self._qtot,
+                              self._base, self._num_cells, self._cell, self._s,
+                              self._learner_actions, self._changed)
+        actions = self._actions
+        if n:
+            names = self.learner_names
+            la = self._learner_actions
+            actions.update([(names[i], int(la[i])) for i in self._changed[:n].tolist()]
+                           if n < 64 else zip(names, la.tolist()))
+        self._a = action = int(action)
+        out = actions.copy()
+        out[ARBITER] = action
+        return out
+
+    def learn(self, observations, rewards, infos) -> bool:
+        """Every learner learns from its own s, reward and s'; returns whether it learnt.
+
+        Needs the step's actions to have come from :meth:`act` (the body's thrust).
+        """
+        if self._a is None:
+            raise RuntimeError("learn() before act(): the body's thrust is unknown")
+        s_next = self._cells(observations)
+        body = infos[ARBITER]
+        learnt = True
+        if body["board_reset"] or not body["transition"]:
+            # Only on these steps does a learner's s' (its info) differ from its observation.
+            learner_infos = self._get(infos)
+            transitions = np.fromiter(map(self._transition, learner_infos), np.bool_,
+                                      len(learner_infos))
+            s_t = np.fromiter(map(self._next_cell, learner_infos), np.int64, len(learner_infos))
+            learnt = bool(transitions.any())
+        else:
+            transitions = None
+            s_t = s_next
+        if learnt:
+            c_t = np.fromiter(self._get(rewards), np.float32, len(self.learner_names))
+            a = self.agent
+            if transitions is None or transitions.all():
+                learn_cumulants(a.q, self._base, self._num_cells, self._cell, self._s,
+                                self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate)
+            else:
+                keep = np.flatnonzero(transitions)
+                learn_cumulants(a.q, self._base[keep], self._num_cells[keep], self._cell[keep],
+                                self._s[keep], self._a, s_t[keep], c_t[keep], a.alpha32,
+                                a.gamma32, a.config.terminate)
+            a.steps += 1
+        self._s = s_next
+        self._a = None
+        return learnt
+
+    @property
+    def qtot(self) -> np.ndarray:
+        """Q_tot(s, ·) of the last act: float64[4] (0 up, 1 left, 2 right, 3 down)."""
+        return self._qtot.copy()
+
+    @property
+    def arrow(self) -> tuple[float, float]:
+        """The direction Q_tot points to, (dx, dy) = (Q_right − Q_left, Q_down − Q_up)."""
+        q = self._qtot
+        return float(q[2] - q[1]), float(q[3] - q[0])
+
+
+def play(env, policy: HordePolicy, steps: int, seed=None) -> np.ndarray:
+    """Reset ``env`` with ``seed`` and let ``policy`` play ``steps`` steps; float64[steps] rewards.
+
+    Stops early if every agent finishes (episodic ending or max_cycles).
+    """
+    observations, infos = env.reset(seed=seed)
+    policy.reset(observations, infos)
+    trace = np.zeros(steps, dtype=np.float64)
+    for t in range(steps):
+        actions = policy.act(observations)
+        observations, rewards, terminations, truncations, infos = env.step(actions)
+        policy.learn(observations, rewards, infos)
+        trace[t] = rewards[ARBITER]
+        if not env.agents:
+            return trace[:t + 1]
+    return trace
