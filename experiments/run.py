@@ -25,7 +25,7 @@ from numba import njit
 
 from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
 from envs.waterworld.params import GameParams
-from horde._jit import source_salt
+from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
 from horde.arbiter import act, random_action
 from horde.learners import learn_from_positions
@@ -61,7 +61,9 @@ def _fill_eois(creeps, w_good, w_bad, eois):
 def _build_run_loop(salt):
     """The loop, its numba cache keyed to every file whose kernels it inlines."""
 
-    @njit(cache=True)
+    # The loop allocates nothing (all buffers come in), so numba's reference
+    # counting is switched off: see horde._jit.NO_REFCOUNT.
+    @njit(cache=True, **NO_REFCOUNT)
     def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, qoff, ns, ex, ey,
                  scales, epsilon, alpha, gamma, terminate, w_good, w_bad, eois, s_tm1, s_t, y, qtot,
                  rewards):

@@ -24,3 +24,19 @@ def source_salt(*module_names: str) -> int:
         with open(spec.origin, "rb") as f:
             crc = zlib.crc32(f.read(), crc)
     return crc & 0xFFFFFFFF
+
+
+def _no_refcount_options() -> dict:
+    from numba.core import options
+
+    return {"_nrt": False} if hasattr(options.DefaultOptions, "_nrt") else {}
+
+
+NO_REFCOUNT = _no_refcount_options()
+"""``@njit`` options for a loop that allocates nothing: numba's runtime (NRT) off.
+
+With NRT on, every array that flows through the inlined kernels is reference
+counted with atomic operations, which cost ~50 ns a step for N7: more than the
+update of all 49 learners.  ``_nrt`` is numba's own (underscored) option; where a
+numba lacks it this is empty and the loop is merely slower, never different.
+"""
