@@ -107,7 +107,9 @@ class WaterWorldHordeEnv(ParallelEnv):
                     learner: ``Discrete(4)``, the thrust the learner itself would choose.
                     Recorded (``infos["arbiter_0"]["learner_actions"]``, -1 if absent),
                     never applied: learners are off-policy observers of the body's
-                    transitions, whoever chose the action. Optional.
+                    transitions, whoever chose the action. Optional (None = none);
+                    out of range is an error. When every learner answers, the values
+                    are read in one pass as int64 (numpy's conversion: 2.7 reads 2).
     Rewards         arbiter: the game's reward (+1 GOOD, -1 BAD, +5 win by default).
                     learner k: 1.0 exactly when the body's new cell (post-move, before
                     any board reset) is cell k, else 0.0 — one learner per map is paid
@@ -473,6 +475,11 @@ class WaterWorldHordeEnv(ParallelEnv):
         state = self.__dict__.copy()
         state["_window"] = None  # a window is not part of the env's state
         return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        for a in self._cell_obs:  # pickle keeps the sharing, not the read-only flag
+            a.flags.writeable = False
 
 
 def parallel_env(**kwargs) -> WaterWorldHordeEnv:

@@ -6,7 +6,8 @@ import numpy as np
 import pettingzoo
 import pytest
 from gymnasium import spaces
-from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test
+from pettingzoo.test import (api_test, max_cycles_test, parallel_api_test, parallel_seed_test,
+                             render_test)
 from pettingzoo.utils.conversions import parallel_to_aec
 
 import envs  # noqa: F401  (registers horde/waterworld_horde-v0)
@@ -137,6 +138,13 @@ def test_same_seed_same_500_steps_different_seed_differs():
     assert a == b
     assert a[0] != c[0]  # reset observations differ
     assert sum(x != y for x, y in zip(a, c)) > 400
+
+
+def test_pettingzoo_parallel_seed_test():  # one step only (pitfalls.md): a smoke test
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        parallel_seed_test(WaterWorldHordeEnv)
+    assert [str(w.message) for w in caught] == []
 
 
 def test_reset_with_the_same_seed_replays_and_no_seed_continues():
@@ -322,7 +330,9 @@ def test_pickle_round_trip_continues_identically():
     assert pickle.loads(pickle.dumps(WaterWorldHordeEnv())).possible_agents == env.possible_agents
     for _ in range(200):
         acts = random_actions(env, rng)
-        assert plain(env.step(acts)) == plain(clone.step(acts))
+        out = clone.step(acts)
+        assert plain(env.step(acts)) == plain(out)
+    assert not any(out[0][a].flags.writeable for a in clone.learner_names)
 
 
 @pytest.mark.parametrize("resolutions", [(0,), (3, 3), (), "N3+N3", (2.5,), (1000,)])
