@@ -106,7 +106,7 @@ def test_max_cycles_test():
     max_cycles_test(horde_env)
 
 
-def test_render_test_and_frames(monkeypatch):
+def test_render_test_and_frames():
     import matplotlib
 
     matplotlib.use("Agg")
