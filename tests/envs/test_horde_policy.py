@@ -114,3 +114,12 @@ def test_demo_and_bench_smoke(capsys):
     assert b["agent"] == "N3+N7:pettingzoo" and b["steps"] == 200
     assert main(["pettingzoo", "--agent", "N3", "--steps", "200", "--check", "--quiet"]) == 0
     assert "identical to the fast loop" in capsys.readouterr().out
+
+
+def test_policy_kernels_are_keyed_to_the_horde_files_they_inline():
+    from experiments import pettingzoo_policy
+    from horde._jit import source_salt
+
+    salt = source_salt("horde.nres", "horde.learners", "horde.arbiter")
+    for kernel in (pettingzoo_policy.horde_act, pettingzoo_policy.learn_cumulants):
+        assert salt in [c.cell_contents for c in kernel.py_func.__closure__ or ()]
