@@ -11,11 +11,11 @@ Q-vectors with horde's compiled kernel (``horde.arbiter.act``) and answers for
 its own Q_k, lowest thrust on ties: it never draws, so the arbiter's random stream is
 the fast loop's). The tables stay horde's: one flat float32 buffer of ``Q[s, a, k]``
 owned by a :class:`horde.agents.NeoRLAgent`, so that checkpoints, ``value_map`` and
-friends work on a policy trained here. The only kernel written here is the learner
-update in its Horde (GVF) form with the cumulant taken from the reward dict,
-``y = c + γ (1 − c) max_a' Q(s', a')``; with the env's place-cell rewards it is bit for
-bit ``horde.learners.update_map`` (tested), and with any other rewards (a wrapper's) it
-learns what the dicts say.
+friends work on a policy trained here. The learners learn with horde's per-learner
+(GVF) form of the rule, ``horde.learners.learn_learners``, with the cumulant taken from
+the reward dict, ``y = c + γ (1 − c) max_a' Q(s', a')``; with the env's place-cell
+rewards it is bit for bit ``horde.learners.update_map`` (tested), and with any other
+rewards (a wrapper's) it learns what the dicts say. No rule is written here.
 """
 from __future__ import annotations
 
@@ -27,51 +27,13 @@ from numba import njit
 from horde._jit import source_salt
 from horde.agents import AgentConfig, NeoRLAgent
 from horde.arbiter import act as arbiter_act
-from horde.learners import NUM_THRUSTS
+from horde.learners import NUM_THRUSTS, learn_learners
 
 ARBITER = "arbiter_0"
 
 
 def _build_kernels(salt):
     """The policy's kernels; their numba cache keyed to the horde files they inline."""
-
-    @njit(cache=True)
-    def learn_cumulants(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamma,
-                        terminate):
-        """One Q-learning update for each of L learners from its own transition and cumulant.
-
-        q: float32[total] flat tables; for learner i: base[i] (int64) where its map's table
-        ``Q[s, a, k]`` starts, num_cells[i] = K = N², cell[i] = its k; s_tm1[i], s_t[i]:
-        int64 its observations before / after; a_tm1: int64 the body's thrust; c_t[i]:
-        float32 its reward; alpha, gamma: float32; terminate: bool.
-        ``y = c + γ (1 − c) max_a' Q[s_t, a', k]`` (or ``c + γ max`` without termination);
-        ``Q[s_tm1, a_tm1, k] += α (y − Q[s_tm1, a_tm1, k])`` — in float32, the operations of
-        ``horde.learners.update_map`` in its order, so c = [k == s_t] gives its bits.
-        """
-        salt  # cache key (horde._jit): recompile when an inlined kernel changes
-        one = np.float32(1.0)
-        for i in range(base.shape[0]):
-            K = num_cells[i]
-            k = cell[i]
-            r = base[i] + s_t[i] * NUM_THRUSTS * K + k
-            m = q[r]
-            v = q[r + K]
-            if v > m:
-                m = v
-            v = q[r + 2 * K]
-            if v > m:
-                m = v
-            v = q[r + 3 * K]
-            if v > m:
-                m = v
-            c = c_t[i]
-            if terminate:
-                y = c + gamma * (one - c) * m
-            else:
-                y = c + gamma * m
-            w = base[i] + (s_tm1[i] * NUM_THRUSTS + a_tm1) * K + k
-            q_tm1 = q[w]
-            q[w] = q_tm1 + alpha * (y - q_tm1)
 
     @njit(cache=True)
     def horde_act(obs, w_good, w_bad, eois, q, qoff, ns, ex, ey, scales, epsilon, rng, s, qtot,
@@ -108,10 +70,10 @@ def _build_kernels(salt):
                 n += 1
         return a, n
 
-    return learn_cumulants, horde_act
+    return horde_act
 
 
-learn_cumulants, horde_act = _build_kernels(source_salt("horde.nres", "horde.learners",
+horde_act = _build_kernels(source_salt("horde.nres", "horde.learners",
                                                         "horde.arbiter"))
 
 
@@ -238,11 +200,11 @@ class HordePolicy:
             c_t = np.fromiter(self._get(rewards), np.float32, len(self.learner_names))
             a = self.agent
             if transitions is None or transitions.all():
-                learn_cumulants(a.q, self._base, self._num_cells, self._cell, self._s,
+                learn_learners(a.q, self._base, self._num_cells, self._cell, self._s,
                                 self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate)
             else:
                 keep = np.flatnonzero(transitions)
-                learn_cumulants(a.q, self._base[keep], self._num_cells[keep], self._cell[keep],
+                learn_learners(a.q, self._base[keep], self._num_cells[keep], self._cell[keep],
                                 self._s[keep], self._a, s_t[keep], c_t[keep], a.alpha32,
                                 a.gamma32, a.config.terminate)
             a.steps += 1

@@ -61,6 +61,24 @@ def learner_table(q: np.ndarray, qoff: np.ndarray, m: int, n: int, k: int) -> np
 
 
 @njit(cache=True, inline="always")
+def ovf_target(c_t, q_t, gamma, terminate):
+    """One learner's target (float32): the rule of neorl-method.md, written once.
+
+    c_t: its cumulant; q_t: max_a' Q_k(s_t, a'); with Horde-style termination
+    ``y = c_t + γ (1 − c_t) q_t`` (its episode ends on arrival), else ``c_t + γ q_t``.
+    """
+    if terminate:
+        return c_t + gamma * (np.float32(1.0) - c_t) * q_t
+    return c_t + gamma * q_t
+
+
+@njit(cache=True, inline="always")
+def ovf_update(q_tm1, y, alpha):
+    """One learner's Q-learning step: ``Q_k(s_tm1, a_tm1) + α (y − Q_k(s_tm1, a_tm1))``."""
+    return q_tm1 + alpha * (y - q_tm1)
+
+
+@njit(cache=True, inline="always")
 def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
     """Update all learners of one map from one transition (s_tm1, a_tm1, s_t).
 
@@ -84,6 +102,7 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y
     r2 = r1 + K
     r3 = r2 + K
     # Pass 1: targets of the learners with c_k = 0: y_k = γ max_a' Q[s_t, a', k].
+    zero = np.float32(0.0)
     # Written to a scratch row rather than fused with pass 2, because when
     # s_tm1 == s_t the written row is one of the rows read, which would stop
     # the loop from vectorising.  The max folds the 4 actions into one pass.
@@ -98,18 +117,15 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y
         v = q[r3 + k]
         if v > m:
             m = v
-        y[k] = gamma * m
-    # The one learner whose cell was entered: c = 1.
-    one = np.float32(1.0)
-    if terminate:
-        y[s_t] = one  # 1 + γ·0·max: its episode ends on arrival
-    else:
-        y[s_t] = one + y[s_t]
+        y[k] = ovf_target(zero, m, gamma, terminate)
+    # The one learner whose cell was entered: c = 1 (its max recomputed, 4 reads).
+    k = np.uint64(s_t)
+    m = max(max(q[r0 + k], q[r1 + k]), max(q[r2 + k], q[r3 + k]))
+    y[s_t] = ovf_target(np.float32(1.0), m, gamma, terminate)
     # Pass 2: Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
     w = np.uint64(base + (s_tm1 * NUM_THRUSTS + a_tm1) * num_cells)
     for k in range(K):
-        q_tm1 = q[w + k]
-        q[w + k] = q_tm1 + alpha * (y[k] - q_tm1)
+        q[w + k] = ovf_update(q[w + k], y[k], alpha)
 
 
 @njit(cache=True, inline="always")
@@ -124,6 +140,28 @@ def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
     for m in range(ns.shape[0]):
         n = ns[m]
         update_map(q, qoff[m], n * n, s_tm1[m], a_tm1, s_t[m], alpha, gamma, terminate, y)
+
+
+@njit(cache=True, inline="always")
+def learn_learners(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamma, terminate):
+    """Update L learners, each from its own transition and cumulant (the GVF form).
+
+    For callers that hold one cumulant per learner, such as a PettingZoo policy reading
+    each learner's reward from the env's dict. q: float32[total] flat tables; for
+    learner i: base[i] (int64) where its map's table ``Q[s, a, k]`` starts,
+    num_cells[i] = K = N², cell[i] = its k; s_tm1[i], s_t[i]: int64 its cells before /
+    after; a_tm1: int64 the body's thrust; c_t: float32[L] the cumulants; alpha,
+    gamma: float32; terminate: bool. The same ``ovf_target`` / ``ovf_update`` as
+    :func:`update_map`, so place-cell cumulants ``c = [k == s_t]`` give its bits.
+    """
+    for i in range(base.shape[0]):
+        K = num_cells[i]
+        k = cell[i]
+        r = base[i] + s_t[i] * NUM_THRUSTS * K + k
+        m = max(max(q[r], q[r + K]), max(q[r + 2 * K], q[r + 3 * K]))
+        y = ovf_target(c_t[i], m, gamma, terminate)
+        w = base[i] + (s_tm1[i] * NUM_THRUSTS + a_tm1) * K + k
+        q[w] = ovf_update(q[w], y, alpha)
 
 
 def _build_learn_from_positions(salt):

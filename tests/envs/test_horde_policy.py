@@ -4,10 +4,10 @@ import pytest
 
 from envs.horde_env import ARBITER, WaterWorldHordeEnv
 from envs.waterworld import GameParams
-from experiments.pettingzoo_policy import HordePolicy, learn_cumulants, play
+from experiments.pettingzoo_policy import HordePolicy, play
 from experiments.run import run
 from horde.agents import AgentConfig
-from horde.learners import allocate_tables, table_offsets, update_map
+from horde.learners import allocate_tables, learn_learners, table_offsets, update_map
 
 
 def through_the_dicts(config, steps, seed, **env_kwargs):
@@ -63,7 +63,7 @@ def test_cumulant_update_is_horde_update_map_bit_for_bit(terminate):
         per_s_tm1 = np.concatenate([np.full(n * n, s) for n, s in zip(res, s_tm1)])
         per_s_t = np.concatenate([np.full(n * n, s) for n, s in zip(res, s_t)])
         c = (cell == per_s_t).astype(np.float32)  # the env's place-cell rewards
-        learn_cumulants(q, base, cells, cell, per_s_tm1, a, per_s_t, c, alpha, gamma, terminate)
+        learn_learners(q, base, cells, cell, per_s_tm1, a, per_s_t, c, alpha, gamma, terminate)
     assert np.array_equal(q.view(np.uint32), q_ref.view(np.uint32))
 
 
@@ -121,5 +121,5 @@ def test_policy_kernels_are_keyed_to_the_horde_files_they_inline():
     from horde._jit import source_salt
 
     salt = source_salt("horde.nres", "horde.learners", "horde.arbiter")
-    for kernel in (pettingzoo_policy.horde_act, pettingzoo_policy.learn_cumulants):
+    for kernel in (pettingzoo_policy.horde_act,):
         assert salt in [c.cell_contents for c in kernel.py_func.__closure__ or ()]
