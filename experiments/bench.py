@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 GOALS = {"game": 5_000_000, "game:env.step": 50_000,
-         "N3+N7+N23": 500_000, "N23": 500_000, "N7": 3_000_000, "N90": 25_000}
+         "N3+N7+N23": 500_000, "N23": 500_000, "N7": 3_000_000, "N90": 25_000,
+         "N3+N7+N23:pettingzoo": 3_000}
 """Steps/s goals on the 2-core reference machine (issues 2-5), printed beside results."""
 
 RSS_GOALS_MB = {"N90": 1.3 * 1000**3 / 2**20}
@@ -118,7 +119,16 @@ def parse_agents(text: str) -> list[str]:
     return [AgentConfig(name=a).name for a in names]
 
 
+def bench_pettingzoo_door(steps: int | None = None) -> dict:
+    """N3+N7+N23 through PettingZoo's dicts (588 agents): env + horde policy per step."""
+    from experiments.pettingzoo_demo import bench_pettingzoo
+
+    return bench_pettingzoo(steps=min(steps, 200_000) if steps else 20_000)
+
+
 def run_benchmarks(args) -> list[dict]:
+    if args.steps is not None and args.steps < 1:
+        raise ValueError(f"--steps must be >= 1, got {args.steps}")
     results = []
     agents = getattr(args, "agents", None)
     if agents is None:
@@ -128,6 +138,7 @@ def run_benchmarks(args) -> list[dict]:
         else:
             results.append(bench_game(args.steps))
             results.append(bench_game_env(min(args.steps, 1_000_000)))
+        results.append(bench_pettingzoo_door(args.steps))
         agents = DEFAULT_AGENTS
     else:
         agents = parse_agents(agents)
