@@ -256,7 +256,10 @@ class MapSet:
             if m is None and learner.strip().isdigit():
                 m = re.match(r"(\d+)", learner.strip())
             if m is not None:
-                return self.learner_index(int(m.group(1)))
+                i = int(m.group(1))
+                if 0 <= i < self.num_learners:
+                    return i
+                raise self._unknown(learner)  # the name as given, not the bare number
             m = _LABEL_RE.match(learner)
             if m is not None:
                 n, row, col = (int(g) for g in m.groups())

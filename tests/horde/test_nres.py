@@ -60,3 +60,9 @@ def test_parse_resolutions():
         MapSet((3, 3))
     with pytest.raises(ValueError):
         PlaceCellMap(0)
+
+
+def test_unknown_learner_error_repeats_the_name_as_given():
+    ms = MapSet((3, 7), extent=(226.0, 226.0))
+    with pytest.raises(ValueError, match=r"learner_9999.*learner_0 \.\. learner_57"):
+        ms.learner_index("learner_9999")
