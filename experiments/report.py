@@ -105,6 +105,12 @@ def experiment_dirs(paths: Iterable[str | Path]) -> list[Path]:
 
 def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
     """Every agent's runs from the given results directories (first directory wins on a name clash)."""
+    paths = list(paths)
+    for p in map(Path, paths):
+        # A sweep's points share agent names: merging them would report the first point as "the" result.
+        if (p / "sweep.json").is_file() and not (p / store.MANIFEST).is_file():
+            raise ValueError(f"{p} is a sweep (sweep.json), one experiment per grid point: use "
+                             f"`horde sweep-report {p}`, or `horde report {p}/<point>` for one point")
     data: dict[str, AgentData] = {}
     for d in experiment_dirs(paths):
         for agent in store.list_agents(d):
