@@ -21,6 +21,7 @@ COMMAND_MODULES = [
     "experiments.inspection",
     "experiments.animate",
     "experiments.pettingzoo_demo",
+    "experiments.sweep",
 ]
 
 
