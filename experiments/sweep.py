@@ -424,8 +424,16 @@ def build_sweep_report(out: str | Path) -> dict[str, Any]:
     for j, first in enumerate(points[0]["claims"] if points else []):
         verdicts = [p["claims"][j]["verdict"] for p in points]
         needs = list(dict.fromkeys(n for v in verdicts for n in _needs(v).split(", ") if n))
+        # Each part of the claim too (tests are named alike at every point): which parts survive.
+        names = list(dict.fromkeys(t["test"] for p in points for t in p["claims"][j]["tests"]
+                                   if t["verdict"] != "n/a"))
+        tests = []
+        for name in names:
+            vs = [next((t["verdict"] for t in p["claims"][j]["tests"] if t["test"] == name),
+                       "inconclusive (agents missing)") for p in points]
+            tests.append({"test": name, **survival(vs)})
         claims.append({"claim": first["claim"], "statement": first["statement"], "criterion": first["criterion"],
-                       **survival(verdicts, ", ".join(needs))})
+                       **survival(verdicts, ", ".join(needs)), "tests": tests})
     return {"out": str(out), "grid": sweep["grid"], "base": sweep["base"], "seeds": sweep.get("seeds", ""),
             "points": points, "claims": claims}
 
@@ -478,6 +486,12 @@ def sweep_to_markdown(rep: Mapping[str, Any]) -> str:
         for p in rep["points"]:
             cells = [format_value(p["values"][k]) for k in keys] + [_claim_cell(p["claims"][j]) for j in idx]
             lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    parts = [c for c in rep["claims"] if len(c["tests"]) > 1]
+    if parts:
+        lines += ["## Each test of a claim across the grid", "", "| claim | test | across the grid |", "|---:|---|---|"]
+        for c in parts:
+            lines += [f"| {c['claim']} | {t['test']} | {t['summary']} |" for t in c["tests"]]
         lines.append("")
     lines += ["## Agents at each point", "",
               "| " + " | ".join(keys) + " | agent | runs | total reward (mean) | 95% CI | final reward/step "

@@ -182,8 +182,10 @@ def test_sweep_end_to_end_resume_and_report(ray_session, main, tmp_path, capsys,
     assert c5["points"] == 4 and c5["holds"] == direct.count("holds")
     assert c5["holds"] + c5["does_not_hold"] + c5["inconclusive"] == 4
     assert c5["summary"].startswith(f"holds at {direct.count('holds')} of 4 points")
+    assert [t["test"] for t in c5["tests"]] == ["total(N3+N7+N23) / total(N7)"]  # the n/a one is left out
+    assert c5["tests"][0]["holds"] == c5["holds"]
     for c in rep["claims"][:4]:
-        assert c["summary"].startswith("not in this sweep (needs ") and c["missing"] == 4
+        assert c["summary"].startswith("not in this sweep (needs ") and c["missing"] == 4 and c["tests"] == []
     assert [p["claims"][4]["verdict"] for p in rep["points"]] == direct
     md = sweep.sweep_to_markdown(rep)
     assert "| 5 | Multi-resolution gives about 3.5 times" in md and "| alpha | scale | claim 5 |" in md
