@@ -196,6 +196,42 @@ def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
     return _save(fig, out_dir, "discretization")
 
 
+SUMMARY_BLOCK = 1000
+"""Steps per row of the summary CSV."""
+
+
+def write_summary_csv(data: dict, out_dir: Path, block: int = SUMMARY_BLOCK) -> Path:
+    """``summary_per_1000_steps.csv``: per block of steps, each agent's mean reward per step.
+
+    Columns ``step_start, step_end`` then, per agent, ``<agent>_mean`` (over runs) and
+    ``<agent>_sem`` (standard error over runs): a small table to plot or compare
+    against without the raw traces. A last partial block is kept.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = list(data)
+    steps = max(a.steps for a in data.values())
+    starts = np.arange(0, steps, block)
+    cols = ["step_start", "step_end"]
+    for n in names:
+        cols += [f"{n}_mean", f"{n}_sem"]
+    rows = []
+    for a0 in starts:
+        a1 = min(a0 + block, steps)
+        row = [str(a0), str(a1)]
+        for n in names:
+            r = data[n].reward
+            if a0 >= r.shape[1]:
+                row += ["", ""]
+                continue
+            per_run = r[:, a0:a1].mean(axis=1, dtype=np.float64)
+            sem = per_run.std(ddof=1) / np.sqrt(len(per_run)) if len(per_run) > 1 else float("nan")
+            row += [f"{per_run.mean():.6g}", f"{sem:.6g}"]
+        rows.append(",".join(row))
+    path = out_dir / f"summary_per_{block}_steps.csv"
+    path.write_text(",".join(cols) + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
 def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path | None = None) -> list[Path]:
     """All figures of one results directory into ``figures`` (default OUT/figures)."""
     from experiments import store
@@ -210,6 +246,7 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
     paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")
     paths += plot_discretization(fig_dir)
+    paths.append(write_summary_csv(data, fig_dir))
     return paths
 
 
@@ -236,8 +273,10 @@ def register(subparsers) -> None:
         description="Draw, for each results directory, OUT/figures/accumulated.{png,pdf} (experiment 1: "
                     "accumulated reward over time, mean and 95% CI band over runs), OUT/figures/per_step."
                     "{png,pdf} (experiment 2: reward per time step averaged over runs, moving average, with "
-                    "the algebraic sum N3 + N7 + N23 in grey) and OUT/figures/discretization.{png,pdf} (a "
-                    "board with an N5 grid). Reads saved runs only.")
+                    "the algebraic sum N3 + N7 + N23 in grey), OUT/figures/discretization.{png,pdf} (a "
+                    "board with an N5 grid) and OUT/figures/summary_per_1000_steps.csv (each agent's "
+                    "mean reward per step per 1,000 steps, with its standard error over runs). "
+                    "Reads saved runs only.")
     p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
     p.add_argument("--window", type=int, default=DEFAULT_WINDOW, metavar="STEPS",
                    help=f"moving-average window of the per-step figure (default {DEFAULT_WINDOW}; "

@@ -24,8 +24,17 @@ def test_plot_dir_writes_figures(tmp_path):
                             resets=0, seed=i, seconds=0.0)
     paths = plots.plot_dir(tmp_path, window=100)
     names = sorted(p.name for p in paths)
-    assert names == sorted(f"{s}.{e}" for s in ("accumulated", "per_step", "discretization") for e in ("png", "pdf"))
-    for p in paths:
+    assert names == sorted([f"{s}.{e}" for s in ("accumulated", "per_step", "discretization")
+                            for e in ("png", "pdf")] + ["summary_per_1000_steps.csv"])
+    csv = [p for p in paths if p.suffix == ".csv"][0]
+    lines = csv.read_text().splitlines()
+    header = lines[0].split(",")
+    assert header[:2] == ["step_start", "step_end"] and "N3+N7+N23_mean" in header
+    assert len(lines) == 1 + 2  # 2,000 steps in blocks of 1,000
+    col = header.index("N7_mean")
+    r = store.load_agent(tmp_path, "N7")["reward"]
+    assert float(lines[2].split(",")[col]) == float(f"{r[:, 1000:2000].mean():.6g}")
+    for p in [p for p in paths if p.suffix != ".csv"]:
         head = p.read_bytes()[:8]
         assert p.stat().st_size > 5000
         assert head.startswith(b"\x89PNG") or head.startswith(b"%PDF")
