@@ -185,6 +185,81 @@ class Outcome:
     seconds: float = 0.0
 
 
+@dataclass(frozen=True)
+class Job:
+    """One Ray task's worth of work: a task of the experiment ``cfg`` stored in ``out``."""
+
+    cfg: ExperimentConfig
+    out: Path
+    task: Task
+    prefix: str = ""
+    """Put before ``<agent>/run_<i>`` in failure names (a sweep's ``<point>/``)."""
+
+
+def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
+             address: str | None = None, checkpoint: bool = False, progress: bool = True,
+             desc: str = "", file=None) -> None:
+    """Run ``jobs`` through Ray, first first, at most ``workers`` in flight; fill ``outcome``.
+
+    The one driver loop of ``horde run`` and ``horde sweep``: memory check against the
+    largest node, a tqdm bar over ``ray.wait``, every failed run named (a run whose file
+    is complete despite its task's error counts as done), Ctrl-C cancels what is in
+    flight. Starts (and stops) a local Ray instance unless ``address`` is given.
+    """
+    from tqdm import tqdm
+
+    if not jobs:
+        return
+    ray, started = init_ray(workers, address)
+    try:
+        biggest = max(jobs, key=lambda j: j.task.memory).task
+        node_mem = _largest_node_memory(ray)
+        if biggest.memory > node_mem:
+            raise ValueError(
+                f"a run of {biggest.agent} needs {biggest.memory / 2**30:.2f} GiB but the largest Ray "
+                f"node offers {node_mem / 2**30:.2f} GiB of task memory")
+        window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        remote = ray.remote(execute_runs)
+        in_flight: dict[Any, Job] = {}
+        pending = list(reversed(jobs))  # pop() from the end = the first job first
+        bar = tqdm(total=sum(len(j.task.runs) for j in jobs), unit="run", desc=desc,
+                   disable=not progress, file=file, dynamic_ncols=True, smoothing=0.05)
+        try:
+            while pending or in_flight:
+                while pending and len(in_flight) < window:
+                    j = pending.pop()
+                    t = j.task
+                    rc = j.cfg.run_config(t.agent)
+                    runs = [(rc, i, run_seed(j.cfg.seed, t.agent, i)) for i in t.runs]
+                    ref = remote.options(num_cpus=1, memory=t.memory, max_retries=MAX_RETRIES,
+                                         retry_exceptions=True).remote(runs, str(j.out), checkpoint)
+                    in_flight[ref] = j
+                ready, _ = ray.wait(list(in_flight), num_returns=1)
+                for ref in ready:
+                    j = in_flight.pop(ref)
+                    t = j.task
+                    try:
+                        ray.get(ref)
+                        outcome.done += len(t.runs)
+                    except Exception as exc:  # noqa: BLE001 - every failure is reported by name
+                        for i in t.runs:
+                            if store.run_complete(j.out, t.agent, i, j.cfg.steps, checkpoint):
+                                outcome.done += 1
+                            else:
+                                outcome.failed[f"{j.prefix}{t.agent}/run_{i}"] = _short_error(exc)
+                    bar.update(len(t.runs))
+                    bar.set_postfix_str(f"last {j.prefix}{t.agent}, failed {len(outcome.failed)}")
+        except KeyboardInterrupt:
+            for ref in in_flight:
+                ray.cancel(ref, force=True)
+            raise
+        finally:
+            bar.close()
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | None = None,
                    address: str | None = None, checkpoint: bool = False, progress: bool = True,
                    min_task_seconds: float = 0.5, file=None) -> Outcome:
@@ -194,8 +269,6 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
     default: all CPUs of the instance.  Never raises for a failed run: the
     failures are in the returned :class:`Outcome`.
     """
-    from tqdm import tqdm
-
     file = file or sys.stderr
     t0 = time.perf_counter()
     validate(cfg)
@@ -205,58 +278,8 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
     store.prepare_dir(out, cfg)
     tasks, skipped = plan(cfg, out, checkpoint, min_task_seconds)
     outcome = Outcome(out=out, skipped=skipped)
-    if not tasks:
-        outcome.seconds = time.perf_counter() - t0
-        return outcome
-
-    ray, started = init_ray(workers, address)
-    try:
-        biggest = max(t.memory for t in tasks)
-        node_mem = _largest_node_memory(ray)
-        if biggest > node_mem:
-            big = max(tasks, key=lambda t: t.memory).agent
-            raise ValueError(
-                f"a run of {big} needs {biggest / 2**30:.2f} GiB but the largest Ray node offers "
-                f"{node_mem / 2**30:.2f} GiB of task memory")
-        window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        remote = ray.remote(execute_runs)
-        by_ref: dict[Any, Task] = {}
-        pending = list(reversed(tasks))  # pop() from the end = costliest first
-        total_runs = sum(len(t.runs) for t in tasks)
-        bar = tqdm(total=total_runs, unit="run", desc=cfg.name, disable=not progress, file=file,
-                   dynamic_ncols=True, smoothing=0.05)
-        try:
-            while pending or by_ref:
-                while pending and len(by_ref) < window:
-                    t = pending.pop()
-                    rc = cfg.run_config(t.agent)
-                    jobs = [(rc, i, run_seed(cfg.seed, t.agent, i)) for i in t.runs]
-                    ref = remote.options(num_cpus=1, memory=t.memory, max_retries=MAX_RETRIES,
-                                         retry_exceptions=True).remote(jobs, str(out), checkpoint)
-                    by_ref[ref] = t
-                ready, _ = ray.wait(list(by_ref), num_returns=1)
-                for ref in ready:
-                    t = by_ref.pop(ref)
-                    try:
-                        ray.get(ref)
-                        outcome.done += len(t.runs)
-                    except Exception as exc:  # noqa: BLE001 - every failure is reported by name
-                        for i in t.runs:
-                            if store.run_complete(out, t.agent, i, cfg.steps, checkpoint):
-                                outcome.done += 1
-                            else:
-                                outcome.failed[f"{t.agent}/run_{i}"] = _short_error(exc)
-                    bar.update(len(t.runs))
-                    bar.set_postfix_str(f"last {t.agent}, failed {len(outcome.failed)}")
-        except KeyboardInterrupt:
-            for ref in by_ref:
-                ray.cancel(ref, force=True)
-            raise
-        finally:
-            bar.close()
-    finally:
-        if started:
-            ray.shutdown()
+    dispatch([Job(cfg, out, t) for t in tasks], outcome, workers=workers, address=address,
+             checkpoint=checkpoint, progress=progress, desc=cfg.name, file=file)
     outcome.seconds = time.perf_counter() - t0
     return outcome
 

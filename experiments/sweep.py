@@ -35,7 +35,6 @@ from typing import Any, Iterable, Mapping, Sequence
 from experiments import batch, store
 from experiments.config import (PRESETS, ExperimentConfig, RunConfig, describe_fields, diff_configs,
                                 load_toml, parse_set, parse_value, validate)
-from experiments.seeds import run_seed
 
 SWEEP_FILE = "sweep.json"
 REPORT_STEM = "sweep-report"
@@ -49,7 +48,7 @@ DEFAULT_GRID: tuple[tuple[str, tuple[Any, ...]], ...] = (
 DEFAULT_RUNS = 20
 # Per preset, the sweep's own defaults (before --config/flags/--set).
 SWEEP_DEFAULTS: dict[str, dict[str, Any]] = {
-    "multi-res": {"agents": ("N7", "N23", "N3+N7+N23"), "runs": DEFAULT_RUNS},
+    "multi-res": {"agents": ("N3", "N7", "N23", "N3+N7+N23"), "runs": DEFAULT_RUNS},
     "single-res": {"runs": DEFAULT_RUNS},
 }
 
@@ -285,8 +284,6 @@ def run_sweep(base: ExperimentConfig, grid: Grid, out: str | Path, *, workers: i
     Ray starts.  Never raises for a failed run: failures are named in the
     returned Outcome as ``<point>/<agent>/run_<i>``.
     """
-    from tqdm import tqdm
-
     file = file or sys.stderr
     t0 = time.perf_counter()
     if workers is not None and workers < 1:
@@ -300,57 +297,9 @@ def run_sweep(base: ExperimentConfig, grid: Grid, out: str | Path, *, workers: i
         store.prepare_dir(out / p.name, p.cfg)
     work, skipped = plan(points, out, checkpoint, min_task_seconds)
     outcome = batch.Outcome(out=out, skipped=skipped)
-    if not work:
-        outcome.seconds = time.perf_counter() - t0
-        return outcome
-
-    ray, started = batch.init_ray(workers, address)
-    try:
-        biggest = max(work, key=lambda w: w.task.memory)
-        node_mem = batch._largest_node_memory(ray)
-        if biggest.task.memory > node_mem:
-            raise ValueError(f"a run of {biggest.task.agent} needs {biggest.task.memory / 2**30:.2f} GiB but "
-                             f"the largest Ray node offers {node_mem / 2**30:.2f} GiB of task memory")
-        window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        remote = ray.remote(batch.execute_runs)
-        in_flight: dict[Any, _Work] = {}
-        pending = list(reversed(work))  # pop() from the end: first point first
-        bar = tqdm(total=sum(len(w.task.runs) for w in work), unit="run", desc=f"sweep {len(points)} points",
-                   disable=not progress, file=file, dynamic_ncols=True, smoothing=0.05)
-        try:
-            while pending or in_flight:
-                while pending and len(in_flight) < window:
-                    w = pending.pop()
-                    cfg, t = w.point.cfg, w.task
-                    rc = cfg.run_config(t.agent)
-                    jobs = [(rc, i, run_seed(cfg.seed, t.agent, i)) for i in t.runs]
-                    ref = remote.options(num_cpus=1, memory=t.memory, max_retries=batch.MAX_RETRIES,
-                                         retry_exceptions=True).remote(jobs, str(out / w.point.name), checkpoint)
-                    in_flight[ref] = w
-                ready, _ = ray.wait(list(in_flight), num_returns=1)
-                for ref in ready:
-                    w = in_flight.pop(ref)
-                    try:
-                        ray.get(ref)
-                        outcome.done += len(w.task.runs)
-                    except Exception as exc:  # noqa: BLE001 - every failure is reported by name
-                        for i in w.task.runs:
-                            if store.run_complete(out / w.point.name, w.task.agent, i, w.point.cfg.steps,
-                                                  checkpoint):
-                                outcome.done += 1
-                            else:
-                                outcome.failed[f"{w.label}/run_{i}"] = batch._short_error(exc)
-                    bar.update(len(w.task.runs))
-                    bar.set_postfix_str(f"last {w.label}, failed {len(outcome.failed)}")
-        except KeyboardInterrupt:
-            for ref in in_flight:
-                ray.cancel(ref, force=True)
-            raise
-        finally:
-            bar.close()
-    finally:
-        if started:
-            ray.shutdown()
+    jobs = [batch.Job(w.point.cfg, out / w.point.name, w.task, prefix=f"{w.point.name}/") for w in work]
+    batch.dispatch(jobs, outcome, workers=workers, address=address, checkpoint=checkpoint,
+                   progress=progress, desc=f"sweep {len(points)} points", file=file)
     outcome.seconds = time.perf_counter() - t0
     return outcome
 
@@ -549,7 +498,7 @@ point. OUT/sweep.json describes the grid. With no --grid: alpha=0.03,0.1,0.3
 gamma=0.9,0.95 scale=area,n,one (18 points). Values are parsed against the key's
 declared type (below); every value and point is checked before Ray starts.
 
-Defaults for multi-res: agents N7,N23,N3+N7+N23 (note: claim 4 also needs N3),
+Defaults for multi-res: agents N3,N7,N23,N3+N7+N23 (N3 because claim 4 needs it),
 {DEFAULT_RUNS} runs x 150000 steps per agent and point.
 Precedence: preset < sweep defaults < --config TOML < --runs/--steps/--agents/--seed
 < --set; a key may not be both gridded and set.
@@ -614,7 +563,7 @@ def register(subparsers) -> None:
                    help="preset whose agents and settings are swept (default multi-res)")
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2",
                    help="a grid axis (repeatable); default alpha=0.03,0.1,0.3 gamma=0.9,0.95 scale=area,n,one")
-    p.add_argument("--agents", metavar="A,B", help="agents at every point (default for multi-res: N7,N23,N3+N7+N23)")
+    p.add_argument("--agents", metavar="A,B", help="agents at every point (default for multi-res: N3,N7,N23,N3+N7+N23)")
     p.add_argument("--runs", type=int, metavar="K", help=f"runs per agent and point (default {DEFAULT_RUNS})")
     p.add_argument("--steps", type=int, metavar="T", help="time steps per run (default 150000)")
     p.add_argument("--seed", type=int, metavar="S", help="experiment seed, the same at every point (default 0)")

@@ -59,7 +59,7 @@ def test_parse_grid_types_defaults_and_names():
     assert points[1].cfg.alpha == 0.1 and points[1].cfg.scale == "one" and points[1].cfg.agents == AGENTS
     # default sweep: the 18 points, agents and runs
     base = sweep.build_base("multi-res", grid=sweep.parse_grid([]))
-    assert (base.agents, base.runs, base.steps) == (("N7", "N23", "N3+N7+N23"), 20, 150_000)
+    assert (base.agents, base.runs, base.steps) == (("N3", "N7", "N23", "N3+N7+N23"), 20, 150_000)
     assert len(sweep.grid_points(base, sweep.parse_grid([]))) == 18
 
 
