@@ -309,8 +309,9 @@ def format_summary(rows: list[dict[str, Any]]) -> str:
     lines = []
     for r in rows:
         lo, hi = r["total_ci95"]
+        ci = f"[{f(lo)}, {f(hi)}]" if math.isfinite(lo) else "n/a (needs >= 2 runs)"
         lines.append(f"{r['agent']:<{width}}  runs {r['runs']:>4}  mean total reward {f(r['total_mean']):>9}"
-                     f"  95% CI [{f(lo)}, {f(hi)}]")
+                     f"  95% CI {ci}")
     return "\n".join(lines)
 
 
