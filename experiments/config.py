@@ -40,18 +40,13 @@ AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon")
 
 
 @dataclass(frozen=True)
-class RunConfig:
-    """Everything one run needs except its seed: game, agent, length.
+class RunParameters:
+    """What every run of an experiment shares: the agent's hyper-parameters and the game.
 
-    Built by :meth:`ExperimentConfig.run_config`; picklable, so Ray can ship it
-    to a worker; the worker turns it into the game's and the agent's own
-    parameter objects with :meth:`game_params` and :meth:`agent_config`.
+    The base of both :class:`RunConfig` (one run) and :class:`ExperimentConfig`
+    (every run), so each field and its docstring is declared once.
     """
 
-    agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>`` or a ``+``-joined set of maps (``N3+N7+N23``)."""
-    steps: int = 150_000
-    """Time steps of the run (one action, one game step each)."""
     alpha: float = 0.1
     """Learning rate of every OVF learner (neorl-method.md default 0.1)."""
     gamma: float = 0.9
@@ -79,6 +74,21 @@ class RunConfig:
     noop: bool = False
     """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
 
+
+@dataclass(frozen=True)
+class RunConfig(RunParameters):
+    """Everything one run needs except its seed: game, agent, length.
+
+    Built by :meth:`ExperimentConfig.run_config`; picklable, so Ray can ship it
+    to a worker; the worker turns it into the game's and the agent's own
+    parameter objects with :meth:`game_params` and :meth:`agent_config`.
+    """
+
+    agent: str = "N7"
+    """Agent name: ``brownian``, ``N<k>`` or a ``+``-joined set of maps (``N3+N7+N23``)."""
+    steps: int = 150_000
+    """Time steps of the run (one action, one game step each)."""
+
     def game_params(self):
         """The game's ``envs.waterworld.params.GameParams`` for this run."""
         from envs.waterworld.params import GameParams
@@ -93,7 +103,7 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
-class ExperimentConfig:
+class ExperimentConfig(RunParameters):
     """An experiment: a list of agents, each run ``runs`` times for ``steps`` steps.
 
     Flat on purpose: every field is reachable as ``--set NAME=VALUE`` and as a
@@ -111,32 +121,6 @@ class ExperimentConfig:
     """Time steps per run."""
     seed: int = 0
     """Experiment seed S; run i of agent A uses a seed derived only from (S, A, i)."""
-    alpha: float = 0.1
-    """Learning rate of every OVF learner (neorl-method.md default 0.1)."""
-    gamma: float = 0.9
-    """Discount of every learner (default 0.9)."""
-    terminate: bool = True
-    """Horde-style termination: a learner's episode ends when the agent enters its cell."""
-    scale: str = "area"
-    """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
-    epsilon: float = 0.0
-    """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
-    width: int = 250
-    """Board width in pixels (the paper's setting: 250)."""
-    height: int = 250
-    """Board height in pixels (250)."""
-    num_creeps: int = 8
-    """Creeps on the board (8)."""
-    fps: int = 50
-    """Frames per second; the time step is 1/fps seconds (50)."""
-    reward_good: float = 1.0
-    """Reward for catching a GOOD creep (+1)."""
-    reward_bad: float = -1.0
-    """Reward for catching a BAD creep (-1)."""
-    reward_win: float = 5.0
-    """Bonus when no GOOD creep is left and the board is dealt again (+5)."""
-    noop: bool = False
-    """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
 
     def run_config(self, agent: str) -> RunConfig:
         """The configuration of one run of ``agent`` (all shared fields copied)."""
@@ -166,7 +150,15 @@ PRESETS: dict[str, ExperimentConfig] = {
 
 # --------------------------------------------------------------------------- docs
 def field_docs(cls: type) -> dict[str, str]:
-    """The attribute docstrings of a dataclass, read from its source (``{}`` if unavailable)."""
+    """The attribute docstrings of a dataclass and its dataclass bases, read from their source."""
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if dataclasses.is_dataclass(klass):
+            docs.update(_own_field_docs(klass))
+    return docs
+
+
+def _own_field_docs(cls: type) -> dict[str, str]:
     try:
         tree = ast.parse(inspect.getsource(cls))
     except (OSError, TypeError):  # pragma: no cover - source not shipped
@@ -185,7 +177,9 @@ def describe_fields(cls: type = ExperimentConfig) -> str:
     """One line per field: ``name (type, default): doc`` — used in ``--help``."""
     docs = field_docs(cls)
     lines = []
-    for f in fields(cls):
+    shared = {f.name for f in fields(RunParameters)} if issubclass(cls, RunParameters) else set()
+    # the class's own fields (name, agents, runs, ...) first, then the shared run parameters
+    for f in sorted(fields(cls), key=lambda f: f.name in shared):
         default = f.default
         if isinstance(default, tuple):
             default = ",".join(default)
