@@ -219,7 +219,9 @@ def claim1(data: dict[str, AgentData]) -> dict[str, Any]:
         v = INCONCLUSIVE
     else:
         v = HOLDS if far <= bound else NOT_HOLDS if near > bound else INCONCLUSIVE
-    tests.append({"test": f"|total(brownian)| <= {CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL total ({bound:.1f})",
+    near_zero = f"|total(brownian)| <= {CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL total"
+    # "key": the test's name without this run's bound, the same wherever the claim is checked
+    tests.append({"test": f"{near_zero} ({bound:.1f})", "key": near_zero,
                   "estimate": m, "ci95": [lo, hi], "verdict": v})
     return _claim(1, statement, criterion, tests)
 

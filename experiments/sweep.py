@@ -374,11 +374,12 @@ def build_sweep_report(out: str | Path) -> dict[str, Any]:
         verdicts = [p["claims"][j]["verdict"] for p in points]
         needs = list(dict.fromkeys(n for v in verdicts for n in _needs(v).split(", ") if n))
         # Each part of the claim too (tests are named alike at every point): which parts survive.
-        names = list(dict.fromkeys(t["test"] for p in points for t in p["claims"][j]["tests"]
+        # A test's "key" (if any) is its name without numbers that differ between points.
+        names = list(dict.fromkeys(t.get("key", t["test"]) for p in points for t in p["claims"][j]["tests"]
                                    if t["verdict"] != "n/a"))
         tests = []
         for name in names:
-            vs = [next((t["verdict"] for t in p["claims"][j]["tests"] if t["test"] == name),
+            vs = [next((t["verdict"] for t in p["claims"][j]["tests"] if t.get("key", t["test"]) == name),
                        "inconclusive (agents missing)") for p in points]
             tests.append({"test": name, **survival(vs)})
         claims.append({"claim": first["claim"], "statement": first["statement"], "criterion": first["criterion"],

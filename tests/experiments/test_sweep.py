@@ -240,3 +240,23 @@ def test_failed_runs_are_named_by_point(ray_session, tmp_path):
     # a point directory without manifest but no run files either is not "results": allowed
     outcome = sweep.run_sweep(base, grid, out, progress=False)
     assert outcome.done == 1 and sorted(outcome.failed) == ["alpha=0.3/N7/run_0"]
+
+
+def test_a_test_is_counted_across_points_by_its_key_not_its_point_specific_label(monkeypatch):
+    # claim 1's near-zero test names its bound, which differs between points: the sweep must
+    # still count it as one test ("holds at 1 of 2"), not as two tests missing half the time.
+    from experiments import sweep as sw
+
+    def claim(bound, verdict):
+        return {"claim": 1, "statement": "s", "criterion": "c", "verdict": verdict,
+                "tests": [{"test": f"near zero ({bound})", "key": "near zero", "verdict": verdict,
+                           "estimate": 1.0, "ci95": [0.0, 2.0]}]}
+
+    pts = {"a": claim(11.3, "holds"), "b": claim(9.8, "does not hold")}
+    monkeypatch.setattr(sw, "read_sweep", lambda out: {
+        "grid": [], "base": {}, "points": [{"dir": d, "values": {}} for d in pts]})
+    monkeypatch.setattr(sw, "point_report", lambda d: {"agents": {}, "claims": [pts[d.name]]})
+    rep = sw.build_sweep_report("/nonexistent")
+    (test,) = rep["claims"][0]["tests"]
+    assert test["test"] == "near zero"
+    assert (test["holds"], test["points"]) == (1, 2)
