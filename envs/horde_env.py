@@ -29,7 +29,7 @@ from horde.nres import (MapSet, cells_of, parse_map_name, parse_resolutions,
                         validate_resolutions)
 
 from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
-from .waterworld.env import Ending, WaterWorldEnv
+from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from
 from .waterworld.params import GameParams
 from .waterworld.render import HumanWindow, draw_board
 
@@ -146,21 +146,11 @@ class WaterWorldHordeEnv(ParallelEnv):
                  num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
                  params: GameParams | None = None) -> None:
-        if params is None:
-            params = GameParams(width=width, height=height, num_creeps=num_creeps, fps=fps,
-                                reward_good=reward_good, reward_bad=reward_bad,
-                                reward_win=reward_win, noop=noop)
-        elif not isinstance(params, GameParams):
-            raise ValueError(f"params must be a GameParams, got {type(params).__name__}")
-        self.params = params
-        try:
-            self.ending = Ending(ending)
-        except ValueError:
-            raise ValueError(f"ending must be one of {[e.value for e in Ending]}, "
-                             f"got {ending!r}") from None
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} "
-                             f"or None, got {render_mode!r}")
+        self.params = params = game_params_from(
+            params, width=width, height=height, num_creeps=num_creeps, fps=fps,
+            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
+        self.ending = Ending.parse(ending)
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.max_cycles = self._check_max_cycles(max_cycles)
         self.resolutions = _check_resolutions(resolutions, params)

@@ -16,7 +16,6 @@ One GIF frame per step: frame t shows the board before step t's move.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 

@@ -394,13 +394,17 @@ def to_markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def cmd_report(args: argparse.Namespace) -> int:
-    report = build_report(args.out)
-    text = to_json(report) if args.format == "json" else to_markdown(report)
-    if args.output:
-        Path(args.output).write_text(text + "\n")
+def emit(text: str, output: str | Path | None) -> None:
+    """Write a report to the file ``output``, or to standard output."""
+    if output:
+        Path(output).write_text(text + "\n")
     else:
         sys.stdout.write(text + "\n")
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    report = build_report(args.out)
+    emit(to_json(report) if args.format == "json" else to_markdown(report), args.output)
     return 0
 
 

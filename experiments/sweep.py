@@ -544,12 +544,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep_report(args: argparse.Namespace) -> int:
+    from experiments.report import emit
+
     rep = build_sweep_report(args.out)
-    text = sweep_to_json(rep) if args.format == "json" else sweep_to_markdown(rep)
-    if args.output:
-        Path(args.output).write_text(text + "\n")
-    else:
-        sys.stdout.write(text + "\n")
+    emit(sweep_to_json(rep) if args.format == "json" else sweep_to_markdown(rep), args.output)
     return 0
 
 

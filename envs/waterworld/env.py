@@ -26,6 +26,28 @@ class Ending(str, enum.Enum):
     EPISODIC = "episodic"
     """PLE's game over: the episode terminates; the final board is left as it ended."""
 
+    @classmethod
+    def parse(cls, value) -> "Ending":
+        try:
+            return cls(value)
+        except ValueError:
+            raise ValueError(f"ending must be one of {[e.value for e in cls]}, "
+                             f"got {value!r}") from None
+
+
+def game_params_from(params: GameParams | None, **game_kwargs) -> GameParams:
+    """The envs' game parameters: ``params`` as given, else built from their keywords."""
+    if params is None:
+        return GameParams(**game_kwargs)
+    if not isinstance(params, GameParams):
+        raise ValueError(f"params must be a GameParams, got {type(params).__name__}")
+    return params
+
+
+def check_render_mode(render_mode, modes) -> None:
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode must be one of {modes} or None, got {render_mode!r}")
+
 
 class WaterWorldEnv(gym.Env):
     """Karpathy's WaterWorld as PLE runs it (``horde/WaterWorld-v0``).
@@ -62,19 +84,11 @@ class WaterWorldEnv(gym.Env):
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
                  ending: str | Ending = Ending.CONTINUING, grid: int | None = None,
                  params: GameParams | None = None) -> None:
-        if params is None:
-            params = GameParams(width=width, height=height, num_creeps=num_creeps, fps=fps,
-                                reward_good=reward_good, reward_bad=reward_bad,
-                                reward_win=reward_win, noop=noop)
-        self.params = params
-        try:
-            self.ending = Ending(ending)
-        except ValueError:
-            raise ValueError(f"ending must be one of {[e.value for e in Ending]}, "
-                             f"got {ending!r}") from None
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} "
-                             f"or None, got {render_mode!r}")
+        self.params = params = game_params_from(
+            params, width=width, height=height, num_creeps=num_creeps, fps=fps,
+            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
+        self.ending = Ending.parse(ending)
+        check_render_mode(render_mode, self.metadata["render_modes"])
         if grid is not None and (isinstance(grid, bool) or not isinstance(grid, (int, np.integer))
                                  or not 1 <= grid <= min(params.extent)):
             raise ValueError(f"grid must be None or an integer in [1, {int(min(params.extent))}], "
