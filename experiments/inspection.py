@@ -297,35 +297,31 @@ def parse_eoi(text: str) -> tuple[float, float, float]:
 
 
 def board_size(extent) -> tuple[int, int]:
-    """(W, H) of the board whose player square is ``extent``: ex = W - 2r, ey = H - 2r, r = round(0.047 W)."""
+    """(W, H) of the board whose player square is ``extent`` (the game's own radius rule)."""
+    from envs.waterworld.params import GameParams
+
     ex, ey = (float(v) for v in extent)
     w = int(ex)
-    while w - 2 * int(round(0.047 * w)) < ex:  # GameParams.radius depends on W only
+    while GameParams(width=w).extent[0] < ex:  # the radius depends on W only
         w += 1
-    return w, int(round(ey)) + 2 * int(round(0.047 * w))
+    return w, int(round(ey)) + 2 * GameParams(width=w).radius
 
 
 def _eoi_array(eois, extent) -> np.ndarray:
+    from horde.arbiter import as_eois
+
     if isinstance(eois, str):
         eois = [eois]
     rows = [parse_eoi(e) if isinstance(e, str) else e for e in eois]
-    e = np.asarray(rows, dtype=np.float64)
-    if e.ndim == 1 and e.size in (2, 3):
-        e = e[None, :]
-    if e.size == 0:
+    if not rows:
         raise ValueError("the field needs at least one EoI: --eoi X,Y,W (W = +1 GOOD, -1 BAD)")
-    if e.ndim != 2 or e.shape[1] not in (2, 3):
-        raise ValueError(f"EoIs must be rows (x, y, w) or (x, y), got shape {e.shape}")
-    if e.shape[1] == 2:
-        e = np.concatenate([e, np.ones((e.shape[0], 1))], axis=1)
-    if not np.isfinite(e).all():
-        raise ValueError("EoI coordinates and weights must be finite")
+    e = as_eois(rows)
     W, H = board_size(extent)
     bad = (e[:, 0] < 0) | (e[:, 0] > W) | (e[:, 1] < 0) | (e[:, 1] > H)
     if bad.any():
         x, y, _ = e[np.argmax(bad)]
         raise ValueError(f"EoI at ({x:g}, {y:g}) is off the {W} x {H} board (pixels, 0..{W}, 0..{H})")
-    return np.ascontiguousarray(e)
+    return e
 
 
 @dataclass
@@ -343,11 +339,6 @@ class Field:
     extent: tuple[float, float]
 
 
-def _bins(u: np.ndarray, e: float, n: int) -> np.ndarray:
-    # the formula of horde.nres.axis_bin, vectorised: floor(u / extent * n), clipped
-    return np.clip(np.floor(u / e * n), 0, n - 1).astype(np.int64)
-
-
 def superposed_field(agent, eois, resolution: int | None = None) -> Field:
     """Q_tot for EoIs ``eois`` (rows (x, y, w), or strings "X,Y,W"), per map and combined.
 
@@ -356,21 +347,13 @@ def superposed_field(agent, eois, resolution: int | None = None) -> Field:
     """
     agent = _agent(agent)
     e = _eoi_array(eois, agent.extent)
-    ex, ey = agent.extent
-    per_map = {}
-    for m, pm in enumerate(agent.mapset.maps):
-        n = pm.n
-        k = np.array([pm.cell(x, y) for x, y, _ in e], dtype=np.int64)
-        t = agent.table(n)  # float32[K, 4, K]
-        q = np.einsum("sai,i->sa", t[:, :, k].astype(np.float64), e[:, 2])
-        per_map[n] = float(agent.scales[m]) * q.reshape(n, n, 4)
+    # Each map's scaled contribution on its own cells, and their sum on an R x R grid:
+    # both from the arbiter's compiled superposition (agent.q_field), never re-derived here.
+    per_map = {n: agent.q_field(e, resolution=n, maps=[n]) for n in agent.resolutions}
     r = int(resolution) if resolution is not None else max(agent.resolutions)
     if r < 1:
         raise ValueError(f"resolution must be >= 1, got {resolution!r}")
-    X, Y = _cell_centres(r, agent.extent)
-    combined = np.zeros((r, r, 4), dtype=np.float64)
-    for n, q in per_map.items():
-        combined += q[_bins(Y, ey, n), _bins(X, ex, n)]
+    combined = agent.q_field(e, resolution=r)
     return Field(eois=e, per_map=per_map, combined=combined, resolution=r, extent=tuple(agent.extent))
 
 

@@ -159,6 +159,7 @@ def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
     from matplotlib.patches import Circle, Rectangle
 
     from envs.waterworld.core import CKIND, CX, CY
+    from horde.nres import PlaceCellMap
 
     plt = _pyplot()
     params, player, creeps = _clear_board(n, seed)
@@ -170,8 +171,8 @@ def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
     for k in range(n + 1):  # the N x N map tiles the player's square [0, W-2r] x [0, H-2r]
         ax.plot([k * ex / n] * 2, [0, ey], color="steelblue", lw=0.8)
         ax.plot([0, ex], [k * ey / n] * 2, color="steelblue", lw=0.8)
-    col = min(int(player[0] / ex * n), n - 1)
-    row = min(int(player[1] / ey * n), n - 1)
+    grid = PlaceCellMap(n, extent=params.extent)
+    row, col = grid.row_col(grid.cell(player[0], player[1]))  # the player's cell, as learners see it
     ax.add_patch(Rectangle((col * ex / n, row * ey / n), ex / n, ey / n, color="steelblue", alpha=0.15))
     arrow = dict(head_width=5, head_length=6, length_includes_head=True, zorder=5, width=0.8)
     for c in creeps:

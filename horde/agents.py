@@ -255,29 +255,29 @@ class NeoRLAgent:
         n = self.resolutions[m]
         return self.learner(learner).argmax(axis=1).astype(np.int64).reshape(n, n)
 
-    def q_field(self, eois) -> np.ndarray:
-        """float64[N_f, N_f, 4]: Q_tot for the agent at the centre of each cell of the finest map.
+    def q_field(self, eois, resolution: int | None = None, maps=None) -> np.ndarray:
+        """float64[R, R, 4]: Q_tot for the agent at the centre of each cell of an R x R grid.
 
         eois: rows (x, y, w) (or (x, y), w = 1) — the EoIs' positions and weights.
-        Indexed [row, col, thrust]; uses the arbiter's compiled superposition.
+        resolution: R, default the finest map's N; maps: resolutions to superpose
+        (default all; e.g. ``[7]`` for N7's scaled contribution alone). Indexed
+        [row, col, thrust]; computed by the arbiter's compiled superposition.
         """
-        e = np.asarray(eois, dtype=np.float64)
-        if e.ndim == 1 and e.size in (2, 3):
-            e = e[None, :]
-        if e.ndim != 2 or e.shape[1] not in (2, 3):
-            raise ValueError(f"eois must be rows (x, y, w) or (x, y), got shape {e.shape}")
-        if e.shape[1] == 2:
-            e = np.concatenate([e, np.ones((e.shape[0], 1))], axis=1)
-        e = np.ascontiguousarray(e)
-        nf = max(self.resolutions)
+        e = arbiter.as_eois(eois)
+        r = max(self.resolutions) if resolution is None else int(resolution)
+        if r < 1:
+            raise ValueError(f"resolution must be >= 1, got {resolution!r}")
+        pos = [self._map_pos(n) for n in (self.resolutions if maps is None else maps)]
+        ns, scales = self.ns[pos], self.scales[pos]
+        qoff = np.ascontiguousarray(self.qoff[pos])  # q_total reads each map's start only
         ex, ey = self.extent
-        out = np.zeros((nf, nf, learners.NUM_THRUSTS), dtype=np.float64)
-        s = np.zeros(len(self.resolutions), dtype=np.int64)
-        for row in range(nf):
-            for col in range(nf):
-                x, y = (col + 0.5) * ex / nf, (row + 0.5) * ey / nf
-                cells_of(x, y, self.ns, ex, ey, s)
-                arbiter.q_total(self.q, self.qoff, self.ns, ex, ey, s, e, self.scales, out[row, col])
+        out = np.zeros((r, r, learners.NUM_THRUSTS), dtype=np.float64)
+        s = np.zeros(len(pos), dtype=np.int64)
+        for row in range(r):
+            for col in range(r):
+                x, y = (col + 0.5) * ex / r, (row + 0.5) * ey / r
+                cells_of(x, y, ns, ex, ey, s)
+                arbiter.q_total(self.q, qoff, ns, ex, ey, s, e, scales, out[row, col])
         return out
 
     # -- the API door ---------------------------------------------------------

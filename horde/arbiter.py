@@ -49,6 +49,24 @@ class Scale(str, Enum):
         return float(n * n) if self is Scale.AREA else float(n) if self is Scale.N else 1.0
 
 
+def as_eois(eois) -> np.ndarray:
+    """Elements of interest as C-contiguous float64[C, 3] rows (x, y, w).
+
+    Accepts one row or many, each (x, y, w) or (x, y) (then w = 1): the one place
+    that turns user input into the ``eois`` the compiled superposition reads.
+    """
+    e = np.asarray(eois, dtype=np.float64)
+    if e.ndim == 1 and e.size in (2, 3):
+        e = e[None, :]
+    if e.ndim != 2 or e.shape[1] not in (2, 3) or e.shape[0] == 0:
+        raise ValueError(f"eois must be one or more rows (x, y, w) or (x, y), got shape {e.shape}")
+    if e.shape[1] == 2:
+        e = np.concatenate([e, np.ones((e.shape[0], 1))], axis=1)
+    if not np.isfinite(e).all():
+        raise ValueError("EoI coordinates and weights must be finite")
+    return np.ascontiguousarray(e)
+
+
 def map_scales(resolutions, scale) -> np.ndarray:
     """float64[M]: scale_N for each map."""
     s = Scale.parse(scale)
