@@ -97,7 +97,9 @@ def bench_pettingzoo(steps: int = 20_000, seed: int = 0, agent: str = "N3+N7+N23
         raise ValueError(f"steps must be an int >= 1, got {steps!r}")
     env, policy = _make(agent, seed)
     play(env, policy, 300, seed=seed)  # warm-up: compile or load every kernel
-    env, policy = _make(agent, seed)  # a fresh agent: time learning from scratch
+    # a fresh agent, timed learning from scratch; max_cycles = steps, else the env's default
+    # (150,000) would truncate a longer benchmark
+    env, policy = _make(agent, seed, max_cycles=steps)
     t0 = time.perf_counter()
     trace = play(env, policy, steps, seed=seed)
     seconds = time.perf_counter() - t0

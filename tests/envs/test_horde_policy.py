@@ -123,3 +123,20 @@ def test_policy_kernels_are_keyed_to_the_horde_files_they_inline():
     salt = source_salt("horde.nres", "horde.learners", "horde.arbiter")
     for kernel in (pettingzoo_policy.horde_act,):
         assert salt in [c.cell_contents for c in kernel.py_func.__closure__ or ()]
+
+
+def test_bench_env_lasts_as_long_as_the_benchmark(monkeypatch):
+    # The env's default max_cycles (150,000) once truncated `horde bench --steps 5000000`.
+    from experiments import pettingzoo_demo
+
+    made = []
+    real = pettingzoo_demo._make
+
+    def spy(*args, **kwargs):
+        env, policy = real(*args, **kwargs)
+        made.append(env.unwrapped.max_cycles if hasattr(env, "unwrapped") else env.max_cycles)
+        return env, policy
+
+    monkeypatch.setattr(pettingzoo_demo, "_make", spy)
+    r = pettingzoo_demo.bench_pettingzoo(steps=250, agent="N3")
+    assert r["steps"] == 250 and made[-1] == 250
