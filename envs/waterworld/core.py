@@ -137,6 +137,21 @@ def captures(two_r, px, py, creeps, i):
 
 
 @njit(cache=True, inline="always")
+def creep_axis(pos, u, step, lo, hi, kick):
+    """One axis of a creep's move: ``(pos, u, bounced)`` after moving ``u * step``.
+
+    PLE: past ``hi`` (strict ``>``) or at / below ``lo`` (``<=``) the creep is put on
+    the wall and the component flips with the jitter kick ``-u * kick``.
+    """
+    d = u * step
+    if pos + d > hi:
+        return hi, -u * kick, True
+    if pos + d <= lo:
+        return lo, -u * kick, True
+    return pos + d, u, False
+
+
+@njit(cache=True, inline="always")
 def move_creeps(kp, creeps):
     """Move every creep one step; bounce off the walls with the jitter kick, renormalise.
 
@@ -150,37 +165,13 @@ def move_creeps(kp, creeps):
     xmax = kp[KP_WIDTH] - r
     ymax = kp[KP_HEIGHT] - r
     for i in range(creeps.shape[0]):
-        x = creeps[i, CX]
-        y = creeps[i, CY]
-        ux = creeps[i, CDX]
-        uy = creeps[i, CDY]
         step = creeps[i, CSPEED] * dt
-        dx = ux * step
-        dy = uy * step
-        bounced = False
-        if x + dx > xmax:
-            x = xmax
-            ux = -ux * (1.0 + 0.5 * creeps[i, CJITTER])
-            bounced = True
-        elif x + dx <= r:
-            x = r
-            ux = -ux * (1.0 + 0.5 * creeps[i, CJITTER])
-            bounced = True
-        else:
-            x = x + dx
-        if y + dy > ymax:
-            y = ymax
-            uy = -uy * (1.0 + 0.5 * creeps[i, CJITTER])
-            bounced = True
-        elif y + dy <= r:
-            y = r
-            uy = -uy * (1.0 + 0.5 * creeps[i, CJITTER])
-            bounced = True
-        else:
-            y = y + dy
+        kick = 1.0 + 0.5 * creeps[i, CJITTER]
+        x, ux, bx = creep_axis(creeps[i, CX], creeps[i, CDX], step, r, xmax, kick)
+        y, uy, by = creep_axis(creeps[i, CY], creeps[i, CDY], step, r, ymax, kick)
         creeps[i, CX] = x
         creeps[i, CY] = y
-        if bounced:
+        if bx or by:
             norm = math.sqrt(ux * ux + uy * uy)
             ux /= norm
             uy /= norm
