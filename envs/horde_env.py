@@ -31,7 +31,7 @@ from horde.nres import (MapSet, cells_of, parse_map_name, parse_resolutions,
 from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
 from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from
 from .waterworld.params import GameParams
-from .waterworld.render import HumanWindow, draw_board
+from .waterworld.render import BoardView, draw_board
 
 ARBITER = "arbiter_0"
 """The agent whose action moves the body."""
@@ -69,6 +69,20 @@ class LearnerInfo(dict):
 
     def __deepcopy__(self, memo):
         return self
+
+
+def _thrust(name, a, n, allowed, or_none=False) -> int:
+    """Agent ``name``'s action ``a`` as an int in [0, n), or a ValueError saying what is allowed."""
+    try:
+        if isinstance(a, (bool, np.bool_)):
+            raise TypeError
+        i = operator.index(a)
+    except TypeError:
+        raise ValueError(f"action of {name} must be an integer in [0, {n - 1}]"
+                         f"{' or None' if or_none else ''}, got {a!r}") from None
+    if not 0 <= i < n:
+        raise ValueError(f"action {a!r} of {name} is out of range: {allowed}")
+    return i
 
 
 def _check_resolutions(resolutions, params: GameParams) -> tuple[int, ...]:
@@ -205,7 +219,7 @@ class WaterWorldHordeEnv(ParallelEnv):
         self._seed = None
         self._cycles = 0
         self._done = True  # until reset()
-        self._window = None
+        self._view = BoardView(params.fps, title="WaterWorld horde")
         self.learner_actions = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
 
     @staticmethod
@@ -394,32 +408,13 @@ class WaterWorldHordeEnv(ParallelEnv):
 
     def _arbiter_action(self, a) -> int:
         n = self.action_spaces[ARBITER].n
-        try:
-            if isinstance(a, (bool, np.bool_)):
-                raise TypeError
-            i = operator.index(a)
-        except TypeError:
-            raise ValueError(f"action of {ARBITER} must be an integer in [0, {n - 1}], "
-                             f"got {a!r}") from None
-        if not 0 <= i < n:
-            noop = ", 4 NOOP" if n == 5 else ""
-            raise ValueError(f"action {a!r} of {ARBITER} is out of range: thrusts are "
-                             f"0..{n - 1} (0 up, 1 left, 2 right, 3 down{noop})")
-        return i
+        noop = ", 4 NOOP" if n == 5 else ""
+        return _thrust(ARBITER, a, n, f"thrusts are 0..{n - 1} (0 up, 1 left, 2 right, 3 down{noop})")
 
     @staticmethod
     def _learner_action(name, a) -> int:
-        try:
-            if isinstance(a, (bool, np.bool_)):
-                raise TypeError
-            i = operator.index(a)
-        except TypeError:
-            raise ValueError(f"action of {name} must be an integer thrust in "
-                             f"[0, {LEARNER_ACTIONS - 1}] or None, got {a!r}") from None
-        if not 0 <= i < LEARNER_ACTIONS:
-            raise ValueError(f"action {a!r} of {name} is out of range: learners' actions are "
-                             f"thrusts 0..{LEARNER_ACTIONS - 1}")
-        return i
+        return _thrust(name, a, LEARNER_ACTIONS,
+                       f"learners' actions are thrusts 0..{LEARNER_ACTIONS - 1}", or_none=True)
 
     def state(self) -> np.ndarray:
         """The global state: the game's observation vector (the arbiter's observation)."""
@@ -447,24 +442,11 @@ class WaterWorldHordeEnv(ParallelEnv):
         if arrow is not None:
             dx, dy = (float(v) for v in arrow)
             arrow = (dx, dy)
-        frame = draw_board(self.params, self._player, self._creeps, grid=self._grid(),
-                           arrow=arrow)
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._window is None:
-            self._window = HumanWindow(title="WaterWorld horde")
-        self._window.show(frame, self.params.fps)
-        return None
+        return self._view.present(draw_board(self.params, self._player, self._creeps,
+                                             grid=self._grid(), arrow=arrow), self.render_mode)
 
     def close(self):
-        if self._window is not None:
-            self._window.close()
-            self._window = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_window"] = None  # a window is not part of the env's state
-        return state
+        self._view.close()
 
     def __setstate__(self, state):
         self.__dict__.update(state)

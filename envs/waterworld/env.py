@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 from .core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
 from .params import GameParams
-from .render import HumanWindow, draw_board
+from .render import BoardView, draw_board
 from .state import WaterWorldState
 
 
@@ -104,7 +104,7 @@ class WaterWorldEnv(gym.Env):
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
         self._info = np.zeros(4, dtype=np.float64)
         self._over = False
-        self._window = None
+        self._view = BoardView(params.fps)
 
     @staticmethod
     def _build_observation_space(params: GameParams) -> spaces.Box:
@@ -157,18 +157,11 @@ class WaterWorldEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode= to the env")
             return None
-        frame = draw_board(self.params, self.state.player, self.state.creeps, grid=self.grid)
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._window is None:
-            self._window = HumanWindow()
-        self._window.show(frame, self.params.fps)
-        return None
+        return self._view.present(draw_board(self.params, self.state.player, self.state.creeps,
+                                             grid=self.grid), self.render_mode)
 
     def close(self):
-        if self._window is not None:
-            self._window.close()
-            self._window = None
+        self._view.close()
 
     # -- State access -----------------------------------------------------------------
     def get_state(self) -> WaterWorldState:

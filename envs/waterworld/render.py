@@ -77,29 +77,44 @@ def draw_board(params: GameParams, player: np.ndarray, creeps: np.ndarray,
     return img
 
 
-class HumanWindow:
-    """A matplotlib window that shows successive frames (render_mode="human")."""
+class BoardView:
+    """Where an env's frames go: returned (``rgb_array``) or shown in a window (``human``).
 
-    def __init__(self, title: str = "WaterWorld") -> None:
+    The window is a matplotlib figure opened on the first ``human`` frame; it is not
+    part of an env's state, so a view pickles without it.
+    """
+
+    def __init__(self, fps: int, title: str = "WaterWorld") -> None:
+        self.fps = fps
+        self.title = title
+        self._fig = self._ax = self._image = None
+
+    def present(self, frame: np.ndarray, render_mode: str):
+        """The env's ``render()`` result for ``frame``: the frame itself, or None once shown."""
+        if render_mode == "rgb_array":
+            return frame
+        import matplotlib
         import matplotlib.pyplot as plt
 
-        self._plt = plt
-        self.fig, self.ax = plt.subplots(num=title)
-        self.ax.set_axis_off()
-        self.image = None
-
-    def show(self, frame: np.ndarray, fps: int) -> None:
-        import matplotlib
-
-        if self.image is None:
-            self.image = self.ax.imshow(frame)
+        if self._fig is None:
+            self._fig, self._ax = plt.subplots(num=self.title)
+            self._ax.set_axis_off()
+            self._image = self._ax.imshow(frame)
         else:
-            self.image.set_data(frame)
-        self.fig.canvas.draw_idle()
+            self._image.set_data(frame)
+        self._fig.canvas.draw_idle()
         if matplotlib.get_backend().lower() != "agg":
-            self._plt.pause(1.0 / max(fps, 1))
+            plt.pause(1.0 / max(self.fps, 1))
         else:
-            self.fig.canvas.draw()
+            self._fig.canvas.draw()
+        return None
 
     def close(self) -> None:
-        self._plt.close(self.fig)
+        if self._fig is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._fig)
+            self._fig = self._ax = self._image = None
+
+    def __getstate__(self):
+        return dict(self.__dict__, _fig=None, _ax=None, _image=None)

@@ -149,7 +149,13 @@ def test_human_render_runs_headless():
     env = WaterWorldEnv(render_mode="human")
     env.reset(seed=0)
     env.step(0)
+    assert env._view._fig is not None  # a window was opened for the frames
+    import pickle
+
+    clone = pickle.loads(pickle.dumps(env))  # the window is not part of the state
+    assert clone._view._fig is None and clone.get_state() == env.get_state()
     env.close()
+    assert env._view._fig is None
 
 
 @pytest.mark.parametrize("kwargs, name", [
