@@ -185,15 +185,20 @@ def code_version() -> dict[str, Any]:
     return info
 
 
-def read_manifest(out: str | Path) -> dict[str, Any]:
-    """The manifest of a results directory. Raises ValueError if absent or not JSON."""
-    p = Path(out) / MANIFEST
+def read_json(path: str | Path, missing: str) -> dict[str, Any]:
+    """A JSON file; ValueError with ``missing`` if it is absent, or saying it is not JSON."""
+    p = Path(path)
     try:
         return json.loads(p.read_text())
     except FileNotFoundError:
-        raise ValueError(f"{out} has no {MANIFEST}: not a results directory") from None
+        raise ValueError(missing) from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p} is not valid JSON: {exc}") from None
+
+
+def read_manifest(out: str | Path) -> dict[str, Any]:
+    """The manifest of a results directory. Raises ValueError if absent or not JSON."""
+    return read_json(Path(out) / MANIFEST, f"{out} has no {MANIFEST}: not a results directory")
 
 
 def _write_json(path: Path, data: Mapping[str, Any]) -> None:

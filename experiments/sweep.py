@@ -177,13 +177,8 @@ def _base_dict(base: ExperimentConfig, grid: Grid) -> dict[str, Any]:
 
 def read_sweep(out: str | Path) -> dict[str, Any]:
     """OUT/sweep.json. Raises ValueError if absent or not JSON."""
-    p = Path(out) / SWEEP_FILE
-    try:
-        return json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"{out} has no {SWEEP_FILE}: not a sweep directory (made by `horde sweep`)") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p} is not valid JSON: {exc}") from None
+    return store.read_json(Path(out) / SWEEP_FILE,
+                           f"{out} has no {SWEEP_FILE}: not a sweep directory (made by `horde sweep`)")
 
 
 def _order_points(grid: Grid, points: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
