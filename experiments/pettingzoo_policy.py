@@ -27,6 +27,7 @@ from numba import njit
 from horde._jit import source_salt
 from horde.agents import AgentConfig, NeoRLAgent
 from horde.arbiter import act as arbiter_act
+from horde.arbiter import eois_from_observation
 from horde.learners import NUM_THRUSTS, learn_learners
 
 ARBITER = "arbiter_0"
@@ -48,10 +49,7 @@ def _build_kernels(salt):
         Returns ``(the arbiter's thrust (horde.arbiter.act), n)``.
         """
         salt  # cache key (horde._jit): recompile when an inlined kernel changes
-        for j in range(eois.shape[0]):
-            eois[j, 0] = obs[4 + 3 * j]
-            eois[j, 1] = obs[5 + 3 * j]
-            eois[j, 2] = w_good if obs[6 + 3 * j] > 0.0 else w_bad
+        eois_from_observation(obs, w_good, w_bad, eois)
         a = arbiter_act(q, qoff, ns, ex, ey, obs[0], obs[1], eois, scales, epsilon, rng, s, qtot)
         n = 0
         for i in range(base.shape[0]):

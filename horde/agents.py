@@ -188,6 +188,7 @@ class NeoRLAgent:
         self.alpha32 = np.float32(self.config.alpha)
         self.gamma32 = np.float32(self.config.gamma)
         self.eoi_weights = (float(eoi_weights[0]), float(eoi_weights[1]))
+        self._eois = np.zeros((0, 3), dtype=np.float64)  # the API door's EoI buffer
         self.rng = _check_rng(rng, seed)
         self.steps = 0
         m = len(self.resolutions)
@@ -281,20 +282,25 @@ class NeoRLAgent:
         return out
 
     # -- the API door ---------------------------------------------------------
-    def eois_from_observation(self, observation) -> np.ndarray:
-        """float64[C, 3] rows (x, y, w) from the observation's creep block (x, y, kind)."""
+    def _observed_eois(self, observation) -> tuple[np.ndarray, np.ndarray]:
+        """(the observation as float64, the agent's EoI buffer filled from it)."""
         obs = np.asarray(observation, dtype=np.float64)
         if obs.ndim != 1 or obs.size < 4 or (obs.size - 4) % 3:
             raise ValueError(f"observation must be float[4 + 3C] (x, y, vx, vy, creeps...), "
                              f"got shape {obs.shape}")
-        e = obs[4:].reshape(-1, 3).copy()
-        e[:, 2] = np.where(e[:, 2] > 0, self.eoi_weights[0], self.eoi_weights[1])
-        return e
+        c = (obs.size - 4) // 3
+        if self._eois.shape[0] != c:
+            self._eois = np.zeros((c, 3), dtype=np.float64)
+        arbiter.eois_from_observation(obs, self.eoi_weights[0], self.eoi_weights[1], self._eois)
+        return obs, self._eois
+
+    def eois_from_observation(self, observation) -> np.ndarray:
+        """float64[C, 3] rows (x, y, w) from the observation's creep block (x, y, kind)."""
+        return self._observed_eois(observation)[1].copy()
 
     def act(self, observation) -> int:
         """Greedy thrust (0 up, 1 left, 2 right, 3 down) by superposition; the fast loop's kernel."""
-        obs = np.asarray(observation, dtype=np.float64)
-        eois = self.eois_from_observation(obs)
+        obs, eois = self._observed_eois(observation)
         return int(arbiter.act(self.q, self.qoff, self.ns, self.extent[0], self.extent[1],
                                float(obs[0]), float(obs[1]), eois, self.scales,
                                self.config.epsilon, self.rng, self._s, self._qtot))

@@ -67,6 +67,19 @@ def as_eois(eois) -> np.ndarray:
     return np.ascontiguousarray(e)
 
 
+@njit(cache=True, inline="always")
+def eois_from_observation(obs, w_good, w_bad, eois):
+    """Fill eois: float64[C, 3] with rows (x, y, w) from a WaterWorld observation.
+
+    obs: float64[4 + 3C] = x, y, vx, vy, then x, y, kind per creep (docs/contracts.md);
+    w = w_good for kind > 0 (GOOD), else w_bad: the reward of the kind (neorl-method.md).
+    """
+    for j in range(eois.shape[0]):
+        eois[j, 0] = obs[4 + 3 * j]
+        eois[j, 1] = obs[5 + 3 * j]
+        eois[j, 2] = w_good if obs[6 + 3 * j] > 0.0 else w_bad
+
+
 def map_scales(resolutions, scale) -> np.ndarray:
     """float64[M]: scale_N for each map."""
     s = Scale.parse(scale)
