@@ -401,8 +401,7 @@ class WaterWorldHordeEnv(ParallelEnv):
         elif recorded.size and (recorded.min() < 0 or recorded.max() >= LEARNER_ACTIONS):
             bad = int(np.flatnonzero((recorded < 0) | (recorded >= LEARNER_ACTIONS))[0])
             name = self.learner_names[bad]
-            raise ValueError(f"action {actions[name]!r} of {name} is out of range: learners' "
-                             f"actions are thrusts 0..{LEARNER_ACTIONS - 1}")
+            self._learner_action(name, actions[name])  # raises, saying what is allowed
         self.learner_actions = recorded
         return action
 
