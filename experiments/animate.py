@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from experiments.inspection import BAD_COLOUR, DPI, GOOD_COLOUR, THRUST_VECTORS, superposed_field
+from experiments.inspection import BAD_COLOUR, DPI, GOOD_COLOUR, THRUST_VECTORS
 
 DEFAULT_AGENT = "N3+N7+N23"
 TRAIL = 40  # steps of trail behind the player
@@ -119,8 +119,8 @@ def record(agent, params, steps: int, seed: int, frozen: bool = False,
         rec.total.append(total)
         rec.reset.append(reset)
         if neorl and with_field:
-            f = superposed_field(agent, agent.eois_from_observation(obs))
-            rec.value.append(f.combined.max(axis=-1))
+            # the live combined field only (no per-map panels): max_a Q_tot per finest cell
+            rec.value.append(agent.q_field(agent.eois_from_observation(obs)).max(axis=-1))
         else:
             rec.value.append(None)
         action = agent.act(obs)
