@@ -203,14 +203,16 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
 
     The one driver loop of ``horde run`` and ``horde sweep``: memory check against the
     largest node, a tqdm bar over ``ray.wait``, every failed run named (a run whose file
-    is complete despite its task's error counts as done), Ctrl-C cancels what is in
-    flight. Starts (and stops) a local Ray instance unless ``address`` is given.
+    is complete despite its task's error counts as done), Ctrl-C stops the runs in
+    flight (their tasks die with this driver; only whole run files stay). Starts (and
+    stops) a local Ray instance unless ``address`` is given.
     """
     from tqdm import tqdm
 
     if not jobs:
         return
     ray, started = init_ray(workers, address)
+    interrupted = False
     try:
         biggest = max(jobs, key=lambda j: j.task.memory).task
         node_mem = _largest_node_memory(ray)
@@ -250,14 +252,22 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
                     bar.update(len(t.runs))
                     bar.set_postfix_str(f"last {j.prefix}{t.agent}, failed {len(outcome.failed)}")
         except KeyboardInterrupt:
-            for ref in in_flight:
-                ray.cancel(ref, force=True)
+            # No ray.cancel here: cancelling a task whose reply is already on its way
+            # crashes this driver inside Ray's core worker (a RAY_CHECK on
+            # submissible_tasks_, exit 1, seen with ray 2.61; ray-project/ray#54798
+            # fixed one path of that race, not all). The tasks die with their owner
+            # instead: ray.shutdown() below kills a local instance's workers, and a
+            # cluster kills the tasks of a driver that has disconnected.
+            interrupted = True
             raise
         finally:
             bar.close()
     finally:
         if started:
             ray.shutdown()
+            if interrupted:  # the workers are gone: no writer is alive to race with
+                for out in {j.out for j in jobs}:
+                    store.remove_stale_temps(out)
 
 
 def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | None = None,

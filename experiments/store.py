@@ -241,13 +241,28 @@ def prepare_dir(out: str | Path, cfg: ExperimentConfig) -> dict[str, Any]:
                     "layout": "OUT/<agent>/run_<i>.npz (reward int8[steps], good, bad, resets, "
                               "seed, seconds); OUT/<agent>/run_<i>.agent.npz with --checkpoint"}
     out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(out)
+    _write_json(out / MANIFEST, manifest)
+    return manifest
+
+
+def remove_stale_temps(out: str | Path) -> int:
+    """Delete the temp files that killed writers left in OUT's agent folders; return how many.
+
+    Only safe when no writer is alive (before a batch starts, or after its
+    local Ray instance has been shut down): a live writer's temp file would go too.
+    """
+    n = 0
+    out = Path(out)
+    if not out.is_dir():
+        return 0
     for d in out.iterdir():
         if d.is_dir():
             # ours: .run_<i>.npz.<rand>.tmp.npz; horde.checkpoint's: run_<i>.agent.npz.<rand>.tmp
             for tmp in [*d.glob(".run_*.tmp*"), *d.glob("run_*.agent.npz.*.tmp")]:
                 tmp.unlink(missing_ok=True)
-    _write_json(out / MANIFEST, manifest)
-    return manifest
+                n += 1
+    return n
 
 
 def manifest_config(out: str | Path) -> ExperimentConfig:
@@ -260,4 +275,5 @@ def manifest_config(out: str | Path) -> ExperimentConfig:
 
 __all__ = ["run_path", "agent_path", "atomic_path", "write_run", "load_run", "run_complete",
            "list_runs", "list_agents", "load_agent", "code_version", "read_manifest", "prepare_dir",
+           "remove_stale_temps",
            "manifest_config", "MANIFEST", "EXTENT_FIELDS"]

@@ -124,23 +124,26 @@ def test_ctrl_c_then_resume(tmp_path):
     if exe is None:
         pytest.skip("console script not installed")
     out = tmp_path / "o"
-    argv = [exe, "run", "single-res", "--agents", "N50", "--runs", "4", "--steps", "40000", "--out", str(out),
+    argv = [exe, "run", "single-res", "--agents", "N50", "--runs", "8", "--steps", "150000", "--out", str(out),
             "--workers", "1", "--no-progress"]
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", RAY_ADDRESS="127.0.0.1:1")
-    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    # A shell without job control starts background jobs with SIGINT ignored, and a child
+    # inherits that; give the command the default disposition so Python turns it into Ctrl-C.
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 60
     while not store.list_runs(out, "N50") and time.time() < deadline and p.poll() is None:
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     done = store.list_runs(out, "N50")
-    assert p.returncode == 130, err[-2000:]
-    assert 1 <= len(done) < 4
+    assert p.returncode == 130, err[:1500] + "\n...\n" + err[-500:]  # a Ray crash names itself first
+    assert 1 <= len(done) < 8  # runs of ~0.4 s, two per task: the job is far from done
     assert not [f for f in (out / "N50").iterdir() if not f.name.startswith("run_")]  # no temp files left
     p2 = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=120)
     assert p2.returncode == 0, p2.stderr[-2000:]
     assert f"{len(done)} already on disk" in p2.stdout
     rc = store.manifest_config(out).run_config("N50")
-    seed = run_seed(0, "N50", 3)
+    seed = run_seed(0, "N50", 7)
     expect = run(rc.game_params(), rc.agent_config(), rc.steps, seed).reward
-    assert np.array_equal(store.load_run(store.run_path(out, "N50", 3))["reward"], expect)
+    assert np.array_equal(store.load_run(store.run_path(out, "N50", 7))["reward"], expect)

@@ -72,3 +72,19 @@ def test_runs_without_manifest_are_refused(tmp_path):
     _write(tmp_path)
     with pytest.raises(ValueError, match="no manifest"):
         store.prepare_dir(tmp_path, PRESETS["multi-res"])
+
+
+def test_stale_temps_of_killed_writers_are_removed_and_runs_kept(tmp_path):
+    cfg = dataclasses.replace(PRESETS["multi-res"], runs=2, steps=50)
+    store.prepare_dir(tmp_path, cfg)
+    _write(tmp_path, run=0)
+    d = tmp_path / "N7"
+    stale = [d / ".run_1.npz.x1y2.tmp.npz", d / "run_1.agent.npz.q9.tmp"]  # what a SIGKILLed writer leaves
+    for f in stale:
+        f.write_bytes(b"half")
+    assert store.remove_stale_temps(tmp_path) == 2
+    assert sorted(f.name for f in d.iterdir()) == ["run_0.npz"]
+    assert store.remove_stale_temps(tmp_path / "absent") == 0
+    stale[0].write_bytes(b"half")
+    store.prepare_dir(tmp_path, cfg)  # a restart sweeps them too
+    assert store.list_runs(tmp_path, "N7") == [0] and not stale[0].exists()
