@@ -212,7 +212,6 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
     if not jobs:
         return
     ray, started = init_ray(workers, address)
-    interrupted = False
     try:
         biggest = max(jobs, key=lambda j: j.task.memory).task
         node_mem = _largest_node_memory(ray)
@@ -251,23 +250,20 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
                                 outcome.failed[f"{j.prefix}{t.agent}/run_{i}"] = _short_error(exc)
                     bar.update(len(t.runs))
                     bar.set_postfix_str(f"last {j.prefix}{t.agent}, failed {len(outcome.failed)}")
-        except KeyboardInterrupt:
-            # No ray.cancel here: cancelling a task whose reply is already on its way
-            # crashes this driver inside Ray's core worker (a RAY_CHECK on
-            # submissible_tasks_, exit 1, seen with ray 2.61; ray-project/ray#54798
-            # fixed one path of that race, not all). The tasks die with their owner
-            # instead: ray.shutdown() below kills a local instance's workers, and a
-            # cluster kills the tasks of a driver that has disconnected.
-            interrupted = True
-            raise
         finally:
             bar.close()
     finally:
+        # Ctrl-C cancels nothing: ray.cancel on a task whose reply is already on its way
+        # crashes this driver inside Ray's core worker (a RAY_CHECK on submissible_tasks_,
+        # exit 1, seen with ray 2.61; ray-project/ray#54798 fixed one path of that race,
+        # not all). The tasks die with their owner instead: ray.shutdown() kills a local
+        # instance's workers, and a cluster kills the tasks of a driver that disconnected.
         if started:
             ray.shutdown()
-            if interrupted:  # the workers are gone: no writer is alive to race with
-                for out in {j.out for j in jobs}:
-                    store.remove_stale_temps(out)
+            # Its workers are gone, so no writer is alive: sweep what killed ones left
+            # (after Ctrl-C, or a worker that crashed), not only at the next start.
+            for out in {j.out for j in jobs}:
+                store.remove_stale_temps(out)
 
 
 def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | None = None,
