@@ -25,8 +25,10 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from horde.nres import (MapSet, cells_of, parse_map_name, parse_resolutions,
-                        validate_resolutions)
+from horde.maps import Board, MapArrays, observe_streams
+from horde.modality import as_specs, maps_name
+from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolutions
+from horde.velocity import VELOCITY_MAX
 
 from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
 from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from
@@ -39,6 +41,9 @@ LEARNER_ACTIONS = 4
 """A learner's action space: the four thrusts (0 up, 1 left, 2 right, 3 down), never applied."""
 NO_ACTION = -1
 """Recorded in ``learner_actions`` for a learner that sent no action (or None)."""
+_INT_TYPES = frozenset((int, np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16,
+                        np.uint32, np.uint64, np.intp))
+"""Action types the one-pass read takes as they are (exact types: bool is not among them)."""
 
 
 class LearnerInfo(dict):
@@ -72,7 +77,11 @@ class LearnerInfo(dict):
 
 
 def _thrust(name, a, n, allowed, or_none=False) -> int:
-    """Agent ``name``'s action ``a`` as an int in [0, n), or a ValueError saying what is allowed."""
+    """Agent ``name``'s action ``a`` as an int in [0, n), or a ValueError saying what is allowed.
+
+    The one rule for every agent's action: an integer (``operator.index``: Python and
+    numpy integers, 0-d integer arrays), never a bool; a float or a string is refused.
+    """
     try:
         if isinstance(a, (bool, np.bool_)):
             raise TypeError
@@ -85,24 +94,32 @@ def _thrust(name, a, n, allowed, or_none=False) -> int:
     return i
 
 
-def _check_resolutions(resolutions, params: GameParams) -> tuple[int, ...]:
-    if isinstance(resolutions, str):
-        resolutions = parse_resolutions(resolutions)  # "N3+N7+N23"
-    elif isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
-        resolutions = (resolutions,)
-    res = validate_resolutions(resolutions)  # ValueError: empty, non-int, < 1, listed twice
+def _check_maps(maps, resolutions, params: GameParams):
+    """The env's MapSpecs from ``maps=`` (any modality) or ``resolutions=`` (place maps)."""
+    if maps is not None:
+        specs = as_specs(maps)  # ValueError: bad name, empty, listed twice
+    else:
+        if isinstance(resolutions, str):
+            specs = as_specs(resolutions)  # "N3+N7+N23"
+        else:
+            if isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
+                resolutions = (resolutions,)
+            specs = as_specs(validate_resolutions(resolutions))
     top = int(min(params.extent))
-    too_fine = [n for n in res if n > top]
+    too_fine = [sp for sp in specs if sp.n > top]
     if too_fine:
-        raise ValueError(f"resolutions {res}: N{too_fine[0]} is finer than one pixel per cell "
-                         f"(the player's square is {params.extent}); use N <= {top}")
-    return res
+        raise ValueError(f"maps {maps_name(specs)}: {too_fine[0].name} is finer than one pixel "
+                         f"per cell (the player's square is {params.extent}); use N <= {top}")
+    return specs
 
 
 class WaterWorldHordeEnv(ParallelEnv):
-    """WaterWorld played by a horde: ``arbiter_0`` plus one agent per place-cell learner.
+    """WaterWorld played by a horde: ``arbiter_0`` plus one agent per learner of every map.
 
-    ``horde/waterworld_horde-v0`` (PettingZoo registry, on ``import envs``).
+    ``horde/waterworld_horde-v0`` (PettingZoo registry, on ``import envs``). The maps:
+    ``maps="N3+N7v3+N23"`` (any modality, docs/method.md) or ``resolutions=(3, 7, 23)``
+    (place maps, the default); maps with a velocity suffix read the body's velocity on a
+    grid of half-width ``velocity_max`` (pixels/s, the agent's parameter).
 
     ==============  ==================================================================
     Agents          ``arbiter_0``, then ``learner_0 .. learner_{L-1}`` numbered as
@@ -110,24 +127,30 @@ class WaterWorldHordeEnv(ParallelEnv):
                     row-major (588 agents for the default maps (3, 7, 23)). Lookup:
                     ``learner_label("learner_12") == "N7[0,3]"``,
                     ``agent_name("N7[0,3]") == "learner_12"``,
-                    ``learner_location("learner_12") == (7, 0, 3)``.
+                    ``learner_location("learner_12") == (7, 0, 3)``,
+                    ``learner_target("learner_12") == ("N7", 3)``.
     Observation     arbiter: the Gymnasium env's ``Box(float64, (4 + 3C,))``
                     ``[x, y, vx, vy, c0_x, c0_y, c0_kind, ...]`` (a fresh array each step).
                     learner of map N: ``Discrete(N²)``, the body's cell ``row * N + col``
                     in that map, as a 0-d read-only ``int64`` array (shared by the
-                    learners of a map).
+                    learners of a map); of map ``N<n>v<V>``: ``Discrete(N²V²)``, the
+                    state ``cell * V² + velocity cell`` (horde.velocity). Pixel
+                    positions map to cells by ``cell_of(x, y, map)``: the body's and
+                    the creeps' observed x, y alike, no radius subtracted.
     Actions         arbiter: ``Discrete(4)`` thrust 0 up, 1 left, 2 right, 3 down
                     (``Discrete(5)`` with ``noop=True``), required every step.
                     learner: ``Discrete(4)``, the thrust the learner itself would choose.
                     Recorded (``infos["arbiter_0"]["learner_actions"]``, -1 if absent),
                     never applied: learners are off-policy observers of the body's
                     transitions, whoever chose the action. Optional (None = none);
-                    out of range is an error. When every learner answers, the values
-                    are read in one pass as int64 (numpy's conversion: 2.7 reads 2).
+                    out of range is an error. One rule for every action: an integer
+                    (Python or numpy, or any ``__index__``), never a bool, a float or a
+                    string; learners may send None.
     Rewards         arbiter: the game's reward (+1 GOOD, -1 BAD, +5 win by default).
-                    learner k: 1.0 exactly when the body's new cell (post-move, before
-                    any board reset) is cell k, else 0.0 — one learner per map is paid
-                    per step. On a dead-board step (a board dealt without GOOD creeps:
+                    learner k: 1.0 on every step whose post-move body (before any
+                    board reset) is in its cell k, else 0.0 — one learner per map is
+                    paid per step (a map with several streams pays each learner the
+                    number of its streams in its target). On a dead-board step (a board dealt without GOOD creeps:
                     the body does not move, ``transition`` False) no learner is paid.
     Termination     never with ``ending="continuing"`` (the paper: boards are dealt anew
                     inside, reported by ``board_reset``); ``ending="episodic"``: every
@@ -137,7 +160,8 @@ class WaterWorldHordeEnv(ParallelEnv):
     Info            arbiter: ``captured_good``, ``captured_bad``, ``board_reset``,
                     ``transition``, ``player_before_reset`` (as the Gymnasium env), and
                     ``learner_actions`` (``int64[L]``). learner: a read-only
-                    :class:`LearnerInfo` (``next_cell``, ``transition``, ``board_reset``).
+                    :class:`LearnerInfo` (``next_cell``: the learner's s', its
+                    observation of the post-move body; ``transition``, ``board_reset``).
                     Reset: one key per agent (arbiter ``{}``).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window); the
                     board, the grid of any map (``render_grid=N``) and an optional
@@ -148,7 +172,8 @@ class WaterWorldHordeEnv(ParallelEnv):
     ``reset(seed=seed)`` (Gymnasium's ``np_random``), so for a seed the game is the
     Gymnasium env's and the fast loop's (docs/contracts.md).
 
-    Version history: v0 — first release.
+    Version history: v0 — first release; ``maps=`` and ``velocity_max=`` added (place
+    maps' agents, observations and rewards unchanged).
     """
 
     metadata = {"name": "waterworld_horde_v0", "render_modes": ["rgb_array", "human"],
@@ -159,7 +184,8 @@ class WaterWorldHordeEnv(ParallelEnv):
                  render_grid: int | str | None = None, width: int = 250, height: int = 250,
                  num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
-                 params: GameParams | None = None) -> None:
+                 params: GameParams | None = None, *, maps: str | None = None,
+                 velocity_max: float = VELOCITY_MAX) -> None:
         self.params = params = game_params_from(
             params, width=width, height=height, num_creeps=num_creeps, fps=fps,
             reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
@@ -167,8 +193,12 @@ class WaterWorldHordeEnv(ParallelEnv):
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.max_cycles = self._check_max_cycles(max_cycles)
-        self.resolutions = _check_resolutions(resolutions, params)
-        self.mapset = MapSet(self.resolutions, params.extent)
+        self.specs = _check_maps(maps, resolutions, params)
+        self.maps = maps_name(self.specs)
+        self.resolutions = tuple(sp.n for sp in self.specs)
+        self.mapset = MapSet(self.specs, params.extent)
+        self._arrays = MapArrays(self.specs, Board(params.extent, velocity_max), params.num_creeps)
+        self.velocity_max = self._arrays.board.velocity_max
         self.render_grid = render_grid
         self._grid()  # a bad grid is a construction error, not a late render error
         self.render_arrow = None
@@ -177,14 +207,15 @@ class WaterWorldHordeEnv(ParallelEnv):
         # Fixed arrays for the compiled step.
         self._kp = params.kernel_params()
         self._continuing = self.ending is Ending.CONTINUING
-        self._ns = self.mapset.ns
-        self._ex, self._ey = (float(v) for v in params.extent)
         self._player = np.zeros(4, dtype=np.float64)
         self._creeps = np.zeros((params.num_creeps, 7), dtype=np.float64)
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
-        self._info = np.zeros(4, dtype=np.float64)
-        self._cells = np.zeros(len(self.resolutions), dtype=np.int64)
-        self._next_cells = np.zeros(len(self.resolutions), dtype=np.int64)
+        self._info = np.zeros(6, dtype=np.float64)
+        self._body_t = np.zeros(4, dtype=np.float64)
+        # The EoIs as the maps read them: rows (x, y, kind) of the observation (a view).
+        self._eois = self._obs[4:].reshape(params.num_creeps, 3)
+        self._st, self._kt, self._nst = self._arrays.stream_buffers()
+        self._st_t, self._kt_t, self._nst_t = self._arrays.stream_buffers()
 
         # Names, built once.
         self.learner_names = self.mapset.learner_names()
@@ -194,24 +225,29 @@ class WaterWorldHordeEnv(ParallelEnv):
         self._num_learners = len(self.learner_names)
         self._offsets = [int(o) for o in self.mapset.offsets]
         self._map_agents = [self.learner_names[self._offsets[m]:self._offsets[m + 1]]
-                            for m in range(len(self.resolutions))]
+                            for m in range(len(self.specs))]
         self._learner_index = {name: i for i, name in enumerate(self.learner_names)}
         # One C-level pass over the actions dict (picklable; one learner needs no getter).
         self._get_learner_actions = (operator.itemgetter(*self.learner_names)
                                      if self._num_learners > 1 else None)
 
         # Spaces, built once: the same objects on every call (PettingZoo's tests check it).
+        # A learner observes its map's streams: one state (Discrete) or one per stream.
         arbiter_obs = WaterWorldEnv._build_observation_space(params)
         self.state_space = arbiter_obs
         self.observation_spaces = {ARBITER: arbiter_obs}
         self.action_spaces = {ARBITER: spaces.Discrete(params.num_actions)}
-        for m, n in enumerate(self.resolutions):
+        self._streams = [sp.modality.streams(params.num_creeps) for sp in self.specs]
+        for m, sp in enumerate(self.specs):
+            space = (spaces.Discrete(sp.num_states) if self._streams[m] == 1 else
+                     spaces.MultiDiscrete(np.full(self._streams[m], sp.num_states, np.int64)))
             for name in self._map_agents[m]:
-                self.observation_spaces[name] = spaces.Discrete(n * n)
+                self.observation_spaces[name] = space
                 self.action_spaces[name] = spaces.Discrete(LEARNER_ACTIONS)
 
-        # Learner observations: immutable 0-d int64 arrays, one per cell value, shared.
-        self._cell_obs = tuple(self._frozen_cell(c) for c in range(max(self.resolutions) ** 2))
+        # Learner observations of one-stream maps: immutable 0-d int64 arrays, one per
+        # state value, made on first use and shared.
+        self._cell_obs: dict[int, np.ndarray] = {}
         self._zero_rewards = dict.fromkeys(self.possible_agents, 0.0)
         self._all_false = dict.fromkeys(self.possible_agents, False)
 
@@ -221,6 +257,18 @@ class WaterWorldHordeEnv(ParallelEnv):
         self._done = True  # until reset()
         self._view = BoardView(params.fps, title="WaterWorld horde")
         self.learner_actions = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
+
+    def _learner_obs(self, m: int, st: np.ndarray):
+        """The observation of map m's learners: a shared 0-d array (one stream) or a fresh one."""
+        if self._streams[m] == 1:
+            c = int(st[m, 0])
+            a = self._cell_obs.get(c)
+            if a is None:
+                a = self._cell_obs[c] = self._frozen_cell(c)
+            return a
+        a = st[m, :self._streams[m]].copy()
+        a.flags.writeable = False
+        return a
 
     @staticmethod
     def _frozen_cell(c: int) -> np.ndarray:
@@ -263,14 +311,31 @@ class WaterWorldHordeEnv(ParallelEnv):
         return self.mapset.learner_label(learner)
 
     def learner_location(self, learner) -> tuple[int, int, int]:
-        """``(N, row, col)``: the map and the cell whose arrival pays this learner."""
+        """``(N, row, col)``: the map's resolution and the target cell whose arrival pays this learner."""
         m, k = self.mapset.locate(learner)
-        n = self.resolutions[m]
-        return n, k // n, k % n
+        cols = self.specs[m].modality.target_grid(self.specs[m].n)[1]
+        return self.specs[m].n, k // cols, k % cols
 
-    def map_agents(self, n: int) -> list[str]:
-        """The agent names of the learners of map N, cell-ordered (row-major)."""
-        return list(self._map_agents[self.mapset.map_index(n)])
+    def learner_target(self, learner) -> tuple[str, int]:
+        """``(map name, k)``: the learner's map (``"N7v3"``) and its target index k in it."""
+        m, k = self.mapset.locate(learner)
+        return self.specs[m].name, k
+
+    def map_agents(self, map_) -> list[str]:
+        """The agent names of the learners of a map (by name ``"N7v3"`` or resolution), in target order."""
+        return list(self._map_agents[self.mapset.map_index(map_)])
+
+    def cell_of(self, x: float, y: float, map_="N7") -> int:
+        """The place cell ``row * N + col`` of a pixel position in the grid of a place map.
+
+        The same formula serves the body (``observation[0:2]``, its capture-box centre)
+        and the creeps (their ``x, y`` in the observation, as the game keeps them): no
+        radius is subtracted; ``col = floor(x / ex * N)`` clipped to [0, N - 1], with
+        ``(ex, ey) = params.extent = (W - 2r, H - 2r)``, rows likewise (docs/method.md).
+        ``map_`` is any place map, by name or resolution, not only the env's.
+        """
+        n = parse_map_name(map_) if isinstance(map_, str) else map_
+        return PlaceCellMap(n, self.params.extent).cell(x, y)
 
     @property
     def cycles(self) -> int:
@@ -278,26 +343,32 @@ class WaterWorldHordeEnv(ParallelEnv):
         return self._cycles
 
     # -- the API -----------------------------------------------------------------
+    def _observe(self, body, st, kt, nst) -> None:
+        """Every map's streams for the body (x, y, vx, vy) and the EoIs (horde.maps)."""
+        observe_streams(self._arrays.mi, self._arrays.mf, body, self._eois, st, kt, nst)
+
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None or self._rng is None:
             self._rng, self._seed = seeding.np_random(seed)
         deal_board(self._kp, self._player, self._creeps, self._rng)
         write_observation(self._player, self._creeps, self._obs)
-        cells_of(self._player[0], self._player[1], self._ns, self._ex, self._ey, self._cells)
+        self._observe(self._player, self._st, self._kt, self._nst)
         self.agents = self.possible_agents[:]
         self._cycles = 0
         self._done = False
         self.render_arrow = None
         self.learner_actions = np.full(self._num_learners, NO_ACTION, dtype=np.int64)
-        cells = self._cells.tolist()
         # The prepared dicts that each step copies: learners' observation and info values.
-        self._cur_cells = list(cells)
-        self._info_keys = [(c, False, False) for c in cells]
         obs_values = [None]
         info_values = [None]
-        for m, c in enumerate(cells):
-            info = LearnerInfo(next_cell=c, transition=False, board_reset=False)
-            obs_values.extend(repeat(self._cell_obs[c], len(self._map_agents[m])))
+        self._cur_obs = []
+        self._info_keys = []
+        for m in range(len(self.specs)):
+            o = self._learner_obs(m, self._st)
+            info = LearnerInfo(next_cell=self._next_value(o), transition=False, board_reset=False)
+            self._cur_obs.append(o)
+            self._info_keys.append((self._key(o), False, False))
+            obs_values.extend(repeat(o, len(self._map_agents[m])))
             info_values.extend(repeat(info, len(self._map_agents[m])))
         self._obs_dict = dict(zip(self.possible_agents, obs_values))
         self._info_dict = dict(zip(self.possible_agents, info_values))
@@ -309,35 +380,46 @@ class WaterWorldHordeEnv(ParallelEnv):
             self.render()
         return observations, infos
 
+    @staticmethod
+    def _key(o: np.ndarray):
+        return int(o) if o.ndim == 0 else o.tobytes()
+
+    @staticmethod
+    def _next_value(o: np.ndarray):
+        return int(o) if o.ndim == 0 else o
+
     def step(self, actions):
         if self._done:
             raise RuntimeError("step() called before reset() or after every agent finished: "
                                "call reset()")
         action = self._check_actions(actions)
-        # The Gymnasium env's compiled step, then the learners' own cell lookup: first of
-        # the post-move position (before any new deal: s', what pays), then of the body
-        # as observed. Plain calls of the kernels, so no compiled cache here can go stale.
+        # The Gymnasium env's compiled step, then the maps' own observation kernel: first
+        # of the post-move body (before any new deal: s', what pays), then of the body as
+        # observed. Plain calls of the kernels, so no compiled cache here can go stale.
         reward, status = env_step(self._kp, self._player, self._creeps, action, self._rng,
                                   self._continuing, self._obs, self._info)
-        cells_of(self._info[0], self._info[1], self._ns, self._ex, self._ey, self._next_cells)
-        cells_of(self._player[0], self._player[1], self._ns, self._ex, self._ey, self._cells)
+        body_t = self._body_t
+        body_t[0], body_t[1], body_t[2], body_t[3] = (self._info[0], self._info[1],
+                                                      self._info[4], self._info[5])
+        self._observe(body_t, self._st_t, self._kt_t, self._nst_t)
+        self._observe(self._player, self._st, self._kt, self._nst)
         self._cycles += 1
         transition = status != DEAD_BOARD
         over = status != PLAY_ON
         board_reset = over and self._continuing
-        cells = self._cells.tolist()
-        next_cells = self._next_cells.tolist()
 
-        # Touch only the maps whose cell (or learner info) changed: rare for coarse maps.
+        # Touch only the maps whose observation (or learner info) changed: rare for coarse maps.
         obs_dict, info_dict = self._obs_dict, self._info_dict
-        for m, c in enumerate(cells):
-            if c != self._cur_cells[m]:
-                self._cur_cells[m] = c
-                obs_dict.update(zip(self._map_agents[m], repeat(self._cell_obs[c])))
-            key = (next_cells[m], transition, board_reset)
+        for m in range(len(self.specs)):
+            o = self._learner_obs(m, self._st)
+            if o is not self._cur_obs[m]:
+                self._cur_obs[m] = o
+                obs_dict.update(zip(self._map_agents[m], repeat(o)))
+            o_t = self._learner_obs(m, self._st_t)  # s': post-move, before any new deal
+            key = (self._key(o_t), transition, board_reset)
             if key != self._info_keys[m]:
                 self._info_keys[m] = key
-                info = LearnerInfo(next_cell=key[0], transition=transition,
+                info = LearnerInfo(next_cell=self._next_value(o_t), transition=transition,
                                    board_reset=board_reset)
                 info_dict.update(zip(self._map_agents[m], repeat(info)))
         observations = obs_dict.copy()
@@ -345,10 +427,12 @@ class WaterWorldHordeEnv(ParallelEnv):
 
         rewards = self._zero_rewards.copy()
         rewards[ARBITER] = float(reward)
-        if transition:  # the body moved: one learner per map arrived in its cell
-            names, offsets = self.learner_names, self._offsets
-            for m, c in enumerate(next_cells):
-                rewards[names[offsets[m] + c]] = 1.0
+        if transition:  # the body moved: each stream of each map pays the target it is in
+            names, offsets, kt, nst = self.learner_names, self._offsets, self._kt_t, self._nst_t
+            for m in range(len(self.specs)):
+                for j in range(int(nst[m])):
+                    name = names[offsets[m] + int(kt[m, j])]
+                    rewards[name] += 1.0
 
         terminated = over and not self._continuing
         truncated = self.max_cycles is not None and self._cycles >= self.max_cycles
@@ -364,7 +448,7 @@ class WaterWorldHordeEnv(ParallelEnv):
         infos = info_dict.copy()
         infos[ARBITER] = {"captured_good": int(self._info[2]), "captured_bad": int(self._info[3]),
                           "board_reset": board_reset, "transition": transition,
-                          "player_before_reset": self._info[:2].copy(),
+                          "player_before_reset": body_t.copy(),
                           "learner_actions": self.learner_actions}
         if self.render_mode == "human":
             self.render()
@@ -380,14 +464,17 @@ class WaterWorldHordeEnv(ParallelEnv):
         action = self._arbiter_action(actions[ARBITER])
         recorded = None
         if len(actions) == len(self.possible_agents):
-            # The usual case, every agent answered: one C-level pass. With as many keys as
-            # agents, a missing learner (KeyError) means an unknown key, reported below.
+            # The usual case, every agent answered: one C-level pass, taken only when every
+            # value is a plain integer (the rule of _thrust: no bool, float or string), so
+            # both paths accept and refuse the same actions. With as many keys as agents, a
+            # missing learner (KeyError) means an unknown key, reported below.
             get = self._get_learner_actions
             try:
                 values = get(actions) if get is not None else (actions[self.learner_names[0]],)
+            except KeyError:
+                values = None
+            if values is not None and _INT_TYPES.issuperset(map(type, values)):
                 recorded = np.fromiter(values, np.int64, self._num_learners)
-            except (KeyError, TypeError, ValueError, OverflowError):
-                recorded = None  # the careful path says what is wrong
         if recorded is None and not actions.keys() <= self._agent_set:
             unknown = ", ".join(sorted(map(repr, actions.keys() - self._agent_set)))
             raise ValueError(f"unknown agent(s) {unknown} in actions: agents are {ARBITER!r} "
@@ -449,8 +536,11 @@ class WaterWorldHordeEnv(ParallelEnv):
 
     def __setstate__(self, state):
         self.__dict__.update(state)
-        for a in self._cell_obs:  # pickle keeps the sharing, not the read-only flag
+        for a in self._cell_obs.values():  # pickle keeps the sharing, not the read-only flag
             a.flags.writeable = False
+        for o in self._cur_obs if hasattr(self, "_cur_obs") else ():
+            o.flags.writeable = False
+        self._eois = self._obs[4:].reshape(self.params.num_creeps, 3)  # a view again
 
 
 def parallel_env(**kwargs) -> WaterWorldHordeEnv:

@@ -28,15 +28,14 @@ else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
-# ("N7", "N3+N7+N23"); neorl-method.md, "The experiments".
-_AGENT_RE = re.compile(r"^(brownian|N[1-9]\d*(\+N[1-9]\d*)*)$")
+# ("N7", "N3+N7v3+N23"); the map grammar is horde.modality's (docs/method.md).
 SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
 # (horde.agents.AgentConfig), by their names in those classes.
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop")
-AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon")
+AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max")
 
 
 @dataclass(frozen=True)
@@ -57,6 +56,8 @@ class RunParameters:
     """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
+    velocity_max: float = 1000.0
+    """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix (``N7v3``); ignored by other maps."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
     height: int = 250
@@ -85,7 +86,7 @@ class RunConfig(RunParameters):
     """
 
     agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>`` or a ``+``-joined set of maps (``N3+N7+N23``)."""
+    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>`` or a ``+``-joined set of maps (``N3+N7v3+N23``)."""
     steps: int = 150_000
     """Time steps of the run (one action, one game step each)."""
 
@@ -145,6 +146,10 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Experiment 2: three single layers and their multi-resolution union.
     "multi-res": ExperimentConfig(
         name="multi-res", agents=("N3", "N7", "N23", "N3+N7+N23")),
+    # NRES modalities (docs/modalities.md): place x velocity cells beside the paper's maps.
+    "modalities": ExperimentConfig(
+        name="modalities", agents=("N7", "N23", "N3+N7+N23", "N7v3", "N10v3", "N23v3",
+                                   "N3+N7v3+N23")),
 }
 
 
@@ -307,21 +312,30 @@ def build_config(preset: str, toml_path: str | Path | None = None,
 # --------------------------------------------------------------------------- validation
 def validate_agent_name(name: str) -> str:
     """Return ``name`` if it is a valid agent name, else raise ValueError saying what is allowed."""
-    if not isinstance(name, str) or not _AGENT_RE.match(name):
-        raise ValueError(
-            f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. 'N7') "
-            f"or maps joined by '+' (e.g. 'N3+N7+N23')")
-    if name != "brownian":
-        ns = [int(p[1:]) for p in name.split("+")]
-        if len(set(ns)) != len(ns):
-            raise ValueError(f"agent {name!r} lists a map twice")
+    if name == "brownian":
+        return name
+    if not isinstance(name, str) or not name or name != name.strip():
+        raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
+                         "'N7'), 'N<k>v<V>' or maps joined by '+' (e.g. 'N3+N7+N23')")
+    from horde.modality import maps_name, parse_maps
+
+    try:
+        specs = parse_maps(name)
+    except ValueError as exc:
+        raise ValueError(f"unknown agent {name!r}: {exc}; or 'brownian'") from None
+    if maps_name(specs) != name:
+        raise ValueError(f"agent {name!r}: write it as {maps_name(specs)!r}")
     return name
 
 
 def agent_maps(name: str) -> list[int]:
     """Resolutions of an agent's maps (``[]`` for Brownian motion)."""
     validate_agent_name(name)
-    return [] if name == "brownian" else [int(p[1:]) for p in name.split("+")]
+    if name == "brownian":
+        return []
+    from horde.modality import parse_maps
+
+    return [s.n for s in parse_maps(name)]
 
 
 def validate(cfg: ExperimentConfig) -> ExperimentConfig:
@@ -382,10 +396,13 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
                  ignore: tuple[str, ...] = EXTENT_FIELDS) -> list[str]:
     """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines."""
     out = []
+    # A field that a file written before it existed lacks holds its default there.
+    defaults = {f.name: f.default for f in fields(ExperimentConfig)
+                if f.default is not dataclasses.MISSING}
     for k in sorted(set(old) | set(new)):
         if k in ignore:
             continue
-        a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
+        a, b = old.get(k, defaults.get(k, "<missing>")), new.get(k, defaults.get(k, "<missing>"))
         if isinstance(a, list):
             a = tuple(a)
         if isinstance(b, list):
@@ -396,5 +413,10 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
 
 
 def table_bytes(agent: str) -> int:
-    """Bytes of the agent's learner tables: per map N² states × 4 actions × N² learners × float32."""
-    return sum(n ** 4 * 4 * 4 for n in agent_maps(agent))
+    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32."""
+    validate_agent_name(agent)
+    if agent == "brownian":
+        return 0
+    from horde.modality import parse_maps
+
+    return sum(s.table_floats * 4 for s in parse_maps(agent))

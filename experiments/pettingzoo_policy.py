@@ -29,6 +29,7 @@ from horde.agents import AgentConfig, NeoRLAgent
 from horde.arbiter import act as arbiter_act
 from horde.arbiter import eois_from_observation
 from horde.learners import NUM_THRUSTS, learn_learners
+from horde.maps import KERNEL_MODULES
 
 ARBITER = "arbiter_0"
 
@@ -37,20 +38,21 @@ def _build_kernels(salt):
     """The policy's kernels; their numba cache keyed to the horde files they inline."""
 
     @njit(cache=True)
-    def horde_act(obs, w_good, w_bad, eois, q, qoff, ns, ex, ey, scales, epsilon, rng, s, qtot,
-                  base, num_cells, cell, s_learners, learner_actions, changed):
+    def horde_act(obs, w_good, w_bad, eois, q, mi, mf, scales, epsilon, rng, st, kt, nst, es, ek,
+                  qtot, base, num_cells, cell, s_learners, learner_actions, changed):
         """The arbiter's thrust from its observation, and each learner's own greedy thrust.
 
         obs: float64[4 + 3C] the arbiter's observation; eois: float64[C, 3] scratch, filled
-        with (x, y, w) per creep, w = w_good / w_bad by kind; s: int64[M], qtot: float64[4]
-        scratch (written: the arbiter's cells and Q_tot). Learner i answers
+        with (x, y, w) per creep, w = w_good / w_bad by kind; mi, mf: the compiled map
+        arrays; st, kt, nst, es, ek, qtot: scratch (written: the maps' streams, the EoIs'
+        readings and Q_tot, horde.arbiter.act). Learner i answers
         ``argmax_a Q[s_learners[i], a, cell[i]]`` (lowest thrust on ties, no draw) into
         learner_actions: int64[L], whose entries that changed are listed in changed[:n].
         Returns ``(the arbiter's thrust (horde.arbiter.act), n)``.
         """
         salt  # cache key (horde._jit): recompile when an inlined kernel changes
         eois_from_observation(obs, w_good, w_bad, eois)
-        a = arbiter_act(q, qoff, ns, ex, ey, obs[0], obs[1], eois, scales, epsilon, rng, s, qtot)
+        a = arbiter_act(q, mi, mf, obs, eois, scales, epsilon, rng, st, kt, nst, es, ek, qtot)
         n = 0
         for i in range(base.shape[0]):
             K = num_cells[i]
@@ -71,8 +73,7 @@ def _build_kernels(salt):
     return horde_act
 
 
-horde_act = _build_kernels(source_salt("horde.nres", "horde.learners",
-                                                        "horde.arbiter"))
+horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter"))
 
 
 class HordePolicy:
@@ -95,50 +96,51 @@ class HordePolicy:
 
     def __init__(self, env, config: AgentConfig | str | None = None, seed=None, *, rng=None):
         if config is None:
-            config = AgentConfig(name="+".join(f"N{n}" for n in env.resolutions))
+            config = AgentConfig(name=env.maps, velocity_max=env.velocity_max)
         elif isinstance(config, str):
-            config = AgentConfig(name=config)
+            config = AgentConfig(name=config, velocity_max=env.velocity_max)
         if not isinstance(config, AgentConfig) or config.is_brownian:
             raise ValueError("HordePolicy needs a neoRL AgentConfig (maps), got "
                              f"{getattr(config, 'name', config)!r}")
-        if tuple(config.resolutions) != tuple(env.resolutions):
-            raise ValueError(f"the policy's maps {config.name} must be the env's maps "
-                             f"{'+'.join(f'N{n}' for n in env.resolutions)}")
+        if [sp.key for sp in config.maps] != [sp.key for sp in env.specs]:
+            raise ValueError(f"the policy's maps {config.name} must be the env's maps {env.maps}")
+        if any(sp.v > 1 for sp in config.maps) and config.velocity_max != env.velocity_max:
+            raise ValueError(f"the policy's velocity_max={config.velocity_max} must be the env's "
+                             f"velocity_max={env.velocity_max}: they define the learners' states")
         p = env.params
         if p.noop:
             raise ValueError("the neoRL arbiter uses the four thrusts only: make the env "
                              "with noop=False")
         self.config = config
-        self.agent = NeoRLAgent(config.resolutions, alpha=config.alpha, gamma=config.gamma,
+        self.agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                                 terminate=config.terminate, scale=config.scale,
                                 epsilon=config.epsilon, extent=p.extent, seed=seed, rng=rng,
-                                eoi_weights=(p.reward_good, p.reward_bad))
+                                eoi_weights=(p.reward_good, p.reward_bad),
+                                velocity_max=config.velocity_max, num_eois=p.num_creeps)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
         num = len(self.learner_names)
-        res = list(config.resolutions)
+        names = [sp.name for sp in a.specs]
         self._base = np.zeros(num, dtype=np.int64)
         self._num_cells = np.zeros(num, dtype=np.int64)
         self._cell = np.zeros(num, dtype=np.int64)
         for i, name in enumerate(self.learner_names):
-            n, row, col = env.learner_location(name)  # the env's public lookup
-            m = res.index(n)
+            map_name, k = env.learner_target(name)  # the env's public lookup
+            m = names.index(map_name)
             self._base[i] = a.qoff[m]
-            self._num_cells[i] = n * n
-            self._cell[i] = row * n + col
+            self._num_cells[i] = a.specs[m].num_targets
+            self._cell[i] = k
         self._get = itemgetter(*self.learner_names) if num > 1 else (
             lambda d, _n=self.learner_names[0]: (d[_n],))
         self._next_cell = itemgetter("next_cell")
         self._transition = itemgetter("transition")
-        self._ex, self._ey = (float(v) for v in p.extent)
         self._w_good, self._w_bad = float(p.reward_good), float(p.reward_bad)
         self._eois = np.zeros((p.num_creeps, 3), dtype=np.float64)
         # The learners' answers change a few at a time: a kept dict, updated where they did.
         self._learner_actions = np.full(num, -1, dtype=np.int64)
         self._changed = np.zeros(num, dtype=np.int64)
         self._actions = dict.fromkeys(self.agent_names, 0)
-        self._arbiter_cells = np.zeros(len(res), dtype=np.int64)
         self._qtot = np.zeros(NUM_THRUSTS, dtype=np.float64)
         self._s = None  # each learner's current observation (its cell)
         self._a = None  # the thrust the arbiter sent
@@ -159,10 +161,9 @@ class HordePolicy:
             self.reset(observations)
         a = self.agent
         action, n = horde_act(observations[ARBITER], self._w_good, self._w_bad, self._eois,
-                              a.q, a.qoff, a.ns, self._ex, self._ey, a.scales,
-                              a.config.epsilon, a.rng, self._arbiter_cells, self._qtot,
-                              self._base, self._num_cells, self._cell, self._s,
-                              self._learner_actions, self._changed)
+                              a.q, a.mi, a.mf, a.scales, a.config.epsilon, a.rng, a._st, a._kt,
+                              a._nst, a._es, a._ek, self._qtot, self._base, self._num_cells,
+                              self._cell, self._s, self._learner_actions, self._changed)
         actions = self._actions
         if n:
             names = self.learner_names

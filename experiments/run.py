@@ -4,7 +4,7 @@
 of its arguments (docs/contracts.md): it builds the game state and the agent,
 then hands everything to one numba loop that composes the game's kernels
 (``envs.waterworld.core.game_step`` / ``deal_board``) with the agent's
-(``horde.arbiter.act``, ``horde.learners.learn_from_positions``,
+(``horde.arbiter.act``, ``horde.learners.learn_from_body``,
 ``horde.arbiter.random_action``).  These are the very functions the
 Gymnasium env and ``NeoRLAgent.act`` / ``learn`` call one step at a time, with
 the same generators — game: ``Generator(PCG64(seed))``, agent:
@@ -28,7 +28,8 @@ from envs.waterworld.params import GameParams
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
 from horde.arbiter import act, random_action
-from horde.learners import learn_from_positions
+from horde.learners import learn_from_body
+from horde.maps import KERNEL_MODULES, Board, MapArrays
 
 
 @dataclass
@@ -64,16 +65,18 @@ def _build_run_loop(salt):
     # The loop allocates nothing (all buffers come in), so numba's reference
     # counting is switched off: see horde._jit.NO_REFCOUNT.
     @njit(cache=True, **NO_REFCOUNT)
-    def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, qoff, ns, ex, ey,
-                 scales, epsilon, alpha, gamma, terminate, w_good, w_bad, eois, s_tm1, s_t, y, qtot,
-                 rewards):
+    def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, mi, mf, scales,
+                 epsilon, alpha, gamma, terminate, w_good, w_bad, eois, st_tm1, kt_tm1, nst_tm1,
+                 st_t, kt_t, nst_t, es, ek, y, qtot, rewards):
         """Play ``steps`` steps; returns (good, bad, resets, transitions).
 
         kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
         (dealt already); brownian: bool (then the table arguments are unused);
-        q: float32[total], qoff: int64[M + 1], ns: int64[M], scales: float64[M];
-        alpha, gamma: float32; eois: float64[C, 3], s_tm1, s_t: int64[M],
-        y: float32[max N²], qtot: float64[4] scratch; rewards: int8[steps] out.
+        q: float32[total]; mi, mf: the compiled map arrays (horde.maps); scales:
+        float64[M]; alpha, gamma: float32; eois: float64[C, 3]; st_*, kt_*: int64[M, J]
+        and nst_*: int64[M] the maps' streams before (tm1) / after (t) the step;
+        es, ek: int64[M, C]; y: float32[max K], qtot: float64[4] scratch;
+        rewards: int8[steps] out.
         """
         salt  # cache key (horde._jit): recompile when a kernel inlined here changes
         good = 0
@@ -85,16 +88,16 @@ def _build_run_loop(salt):
                 a = random_action(agent_rng)
             else:
                 _fill_eois(creeps, w_good, w_bad, eois)
-                # writes s_tm1: the agent's cells before the move
-                a = act(q, qoff, ns, ex, ey, player[0], player[1], eois, scales, epsilon, agent_rng,
-                        s_tm1, qtot)
+                # writes st_tm1: the maps' streams before the move
+                a = act(q, mi, mf, player, eois, scales, epsilon, agent_rng, st_tm1, kt_tm1,
+                        nst_tm1, es, ek, qtot)
             reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
             if status != DEAD_BOARD:
                 transitions += 1
                 if not brownian:
-                    # s' is the post-move position, before any new deal (neorl-method.md)
-                    learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a, player[0], player[1], s_t,
-                                         alpha, gamma, terminate, y)
+                    # s' from the post-move body, before any new deal (docs/method.md)
+                    learn_from_body(q, mi, mf, player, eois, st_tm1, a, st_t, kt_t, nst_t,
+                                    alpha, gamma, terminate, y)
             if status != PLAY_ON:
                 resets += 1
                 deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
@@ -106,7 +109,7 @@ def _build_run_loop(salt):
     return run_loop
 
 
-run_loop = _build_run_loop(source_salt("horde.nres", "horde.learners", "horde.arbiter",
+run_loop = _build_run_loop(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter",
                                        "envs.waterworld.core", "envs.waterworld.params"))
 
 
@@ -144,33 +147,33 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
     creeps = np.zeros((game_params.num_creeps, 7), dtype=np.float64)
     deal_board(kp, player, creeps, game_rng)
 
-    agent = make_agent(agent_config, game_params.extent, int(seed),
-                       eoi_weights=(game_params.reward_good, game_params.reward_bad))
-    ex, ey = (float(v) for v in game_params.extent)
+    agent = make_agent(agent_config, game_params, int(seed))
     eois = np.zeros((game_params.num_creeps, 3), dtype=np.float64)
     qtot = np.zeros(4, dtype=np.float64)
     if isinstance(agent, BrownianAgent):
         brownian = True
+        arrays = MapArrays("N1", Board(game_params.extent), game_params.num_creeps)  # unused
         q = np.zeros(0, dtype=np.float32)
-        qoff = np.zeros(1, dtype=np.int64)
-        ns = np.zeros(0, dtype=np.int64)
-        scales = np.zeros(0, dtype=np.float64)
-        s_tm1 = np.zeros(0, dtype=np.int64)
-        s_t = np.zeros(0, dtype=np.int64)
+        mi, mf, scales = arrays.mi[:0], arrays.mf[:0], np.zeros(0, dtype=np.float64)
+        st_tm1, kt_tm1, nst_tm1 = (b[:0] for b in arrays.stream_buffers())
+        st_t, kt_t, nst_t = (b[:0] for b in arrays.stream_buffers())
+        es, ek = (b[:0] for b in arrays.eoi_buffers())
         y = np.zeros(1, dtype=np.float32)
         alpha, gamma, terminate, epsilon = np.float32(0.1), np.float32(0.9), True, 0.0
     else:
         brownian = False
-        q, qoff, ns, scales = agent.q, agent.qoff, agent.ns, agent.scales
-        s_tm1, s_t, y = agent._s, agent._s_t, agent._y
+        q, mi, mf, scales = agent.q, agent.mi, agent.mf, agent.scales
+        st_tm1, kt_tm1, nst_tm1 = agent._st, agent._kt, agent._nst
+        st_t, kt_t, nst_t = agent._st_t, agent._kt_t, agent._nst_t
+        es, ek, y = agent._es, agent._ek, agent._y
         alpha, gamma = agent.alpha32, agent.gamma32
         terminate, epsilon = agent.config.terminate, float(agent.config.epsilon)
     rewards = np.zeros(steps, dtype=np.int8)
 
     args = (kp, player, creeps, game_rng)
-    rest = (brownian, agent.rng, q, qoff, ns, ex, ey, scales, epsilon, alpha, gamma, terminate,
-            float(game_params.reward_good), float(game_params.reward_bad), eois, s_tm1, s_t, y,
-            qtot)
+    rest = (brownian, agent.rng, q, mi, mf, scales, epsilon, alpha, gamma, terminate,
+            float(game_params.reward_good), float(game_params.reward_bad), eois, st_tm1, kt_tm1,
+            nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot)
     run_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
     t0 = time.perf_counter()
     good, bad, resets, transitions = run_loop(*args, steps, *rest, rewards)

@@ -6,8 +6,9 @@ horde.learners and horde.arbiter.  The API door, ``act(observation)`` and
 ``learn(observation, action, next_observation, info)``, calls exactly the
 kernels the fast loop of experiments.run calls, with the agent's own
 generator, so both doors take the same decisions from the same draws.
-Agents are named ``brownian``, ``N<k>`` or a ``+``-joined set such as
-``N3+N7+N23``; a whole agent's configuration is one :class:`AgentConfig`.
+Agents are named ``brownian``, a map ``N<k>`` (place cells), ``N<k>v<V>`` (place
+x velocity cells) or a ``+``-joined set such as ``N3+N7v3+N23`` (horde.modality);
+a whole agent's configuration is one :class:`AgentConfig`.
 Everything a user wants to look at stays visible: ``table(map)`` is the map's
 ``Q[s, a, k]``, ``learner(name)`` a single learner's ``Q_k[s, a]`` (views,
 never copies), and ``value_map`` / ``policy_map`` / ``q_field`` render them
@@ -23,7 +24,10 @@ import numpy as np
 
 from horde import arbiter, learners
 from horde.arbiter import Scale
-from horde.nres import MapSet, cells_of, parse_map_name, parse_resolutions
+from horde.maps import Board, MapArrays
+from horde.modality import MapSpec, maps_name, parse_maps
+from horde.nres import MapSet
+from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 BROWNIAN = "brownian"
 
@@ -55,10 +59,10 @@ def _real(name, value, lo, hi, lo_open=False):
 
 @dataclass(frozen=True)
 class AgentConfig:
-    """One agent's whole configuration (defaults: neorl-method.md)."""
+    """One agent's whole configuration (defaults: docs/method.md)."""
 
     name: str = "N3+N7+N23"
-    """``brownian``, ``N<k>`` (k >= 1), or a ``+``-joined set of distinct maps, e.g. ``N3+N7+N23``."""
+    """``brownian``, a map ``N<k>`` (k >= 1) or ``N<k>v<V>`` (place x velocity), or a ``+``-joined set of distinct maps, e.g. ``N3+N7v3+N23``."""
     alpha: float = 0.1
     """Learning rate α of every learner, in (0, 1]."""
     gamma: float = 0.9
@@ -69,6 +73,8 @@ class AgentConfig:
     """Weight of a map in Q_tot: ``area`` (N², the paper), ``n`` (N) or ``one`` (1)."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
+    velocity_max: float = VELOCITY_MAX
+    """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix ``v<V>``, > 0."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -78,11 +84,16 @@ class AgentConfig:
             object.__setattr__(self, "name", BROWNIAN)
         else:
             try:
-                res = parse_resolutions(self.name)
+                specs = parse_maps(self.name)
             except ValueError as exc:
                 raise ValueError(f"AgentConfig.name={self.name!r}: {exc}; allowed: 'brownian', "
-                                 "'N<k>' with k >= 1, or '+'-joined distinct maps") from None
-            object.__setattr__(self, "name", "+".join(f"N{n}" for n in res))
+                                 "'N<k>' with k >= 1, 'N<k>v<V>', or '+'-joined distinct maps"
+                                 ) from None
+            object.__setattr__(self, "name", maps_name(specs))
+        try:
+            object.__setattr__(self, "velocity_max", check_velocity_max(self.velocity_max))
+        except ValueError as exc:
+            raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "alpha", _real("alpha", self.alpha, 0.0, 1.0, lo_open=True))
         object.__setattr__(self, "gamma", _real("gamma", self.gamma, 0.0, 1.0))
         object.__setattr__(self, "epsilon", _real("epsilon", self.epsilon, 0.0, 1.0))
@@ -100,15 +111,22 @@ class AgentConfig:
         return self.name == BROWNIAN
 
     @property
+    def maps(self) -> tuple[MapSpec, ...]:
+        """The maps (horde.modality.MapSpec); () for brownian."""
+        return () if self.is_brownian else parse_maps(self.name)
+
+    @property
     def resolutions(self) -> tuple[int, ...]:
         """The maps' resolutions; () for brownian."""
-        return () if self.is_brownian else parse_resolutions(self.name)
+        return tuple(s.n for s in self.maps)
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> "AgentConfig":
+        """The config of a dict written by to_dict (a missing field takes its default:
+        files written before the field existed)."""
         known = {f.name for f in fields(cls)}
         unknown = set(d) - known
         if unknown:
@@ -125,7 +143,7 @@ def _check_rng(rng, seed):
 
 
 class BrownianAgent:
-    """Control: a uniformly random thrust every step (neorl-method.md, "Arbiter")."""
+    """Control: a uniformly random thrust every step (docs/method.md, "Arbiter")."""
 
     name = BROWNIAN
     resolutions: tuple[int, ...] = ()
@@ -149,54 +167,87 @@ class BrownianAgent:
         return f"BrownianAgent(steps={self.steps})"
 
 
+def _board_extent(board) -> tuple[float, float]:
+    """The player's square (ex, ey) of a board given as a pair, a GameParams or an env."""
+    for attr in ("unwrapped", "params"):
+        inner = getattr(board, attr, None)
+        if inner is not None and inner is not board:
+            return _board_extent(inner)
+    ext = getattr(board, "extent", board)
+    try:
+        ex, ey = (float(v) for v in ext)
+    except (TypeError, ValueError):
+        raise ValueError(f"extent must be (W - 2r, H - 2r) as a pair of floats, a GameParams or "
+                         f"an env, got {board!r}") from None
+    return ex, ey
+
+
 class NeoRLAgent:
-    """A horde of place-cell Q-learners on NRES maps, steered by superposition.
+    """A horde of Q-learners on NRES maps (any modalities), steered by superposition.
 
-    resolutions: maps, e.g. (3, 7, 23) or "N3+N7+N23"; alpha, gamma, terminate,
-    scale, epsilon: see AgentConfig; extent: (W − 2r, H − 2r), the square the
-    player lives in (GameParams.extent); seed: run seed (the agent draws from
-    agent_generator(seed)) or pass rng; eoi_weights: (w_GOOD, w_BAD), the
-    reward of each creep kind (paper: +1, −1).
+    maps: e.g. "N3+N7+N23", "N3+N7v3", (3, 7, 23) or MapSpecs; alpha, gamma, terminate,
+    scale, epsilon, velocity_max: see AgentConfig; extent: (W − 2r, H − 2r), the
+    square the player lives in (``GameParams.extent``; a GameParams or an env is taken
+    too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
+    eoi_weights: (w_GOOD, w_BAD), the reward of each creep kind (paper: +1, −1);
+    num_eois: creeps per step (sizes the buffers; the API door adapts to the
+    observation).
 
-    Arrays (the state the compiled kernels work on): ``q: float32[total]``
-    all tables; ``qoff: int64[M + 1]``; ``ns: int64[M]``; ``scales: float64[M]``.
+    Arrays (the state the compiled kernels work on): ``q: float32[total]`` all
+    tables; ``mi, mf`` the compiled map arrays (horde.maps); ``qoff: int64[M + 1]``;
+    ``ns: int64[M]``; ``scales: float64[M]``.
     """
 
     def __init__(self, resolutions=(3, 7, 23), alpha=0.1, gamma=0.9, terminate=True,
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
                  rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
-                 tables: np.ndarray | None = None):
-        self.mapset = MapSet(resolutions, extent)
+                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8):
+        self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
-                                  terminate=terminate, scale=scale, epsilon=epsilon)
+                                  terminate=terminate, scale=scale, epsilon=epsilon,
+                                  velocity_max=velocity_max)
+        self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
         self.ns = self.mapset.ns
-        self.qoff = learners.table_offsets(self.resolutions)
+        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max),
+                                num_eois)
+        self.mi, self.mf, self.qoff = self.arrays.mi, self.arrays.mf, self.arrays.qoff
+        total = self.arrays.total_floats
         if tables is None:
-            self.q = learners.allocate_tables(self.resolutions)
+            try:
+                self.q = np.zeros(total, dtype=np.float32)
+            except MemoryError:
+                raise MemoryError(
+                    f"{self.name}: its learner tables need {total * 4 / 2**30:.2f} GiB "
+                    f"({total:,} float32: per map states x 4 thrusts x learners), more than "
+                    "this machine can allocate; choose coarser maps") from None
         else:
             # Adopt the given buffer as is (checkpoint loading): never copy 1 GB.
             if (not isinstance(tables, np.ndarray) or tables.dtype != np.float32 or tables.ndim != 1
-                    or not tables.flags.c_contiguous or tables.size != int(self.qoff[-1])):
-                raise ValueError(f"tables must be a C-contiguous float32[{int(self.qoff[-1])}] "
+                    or not tables.flags.c_contiguous or tables.size != total):
+                raise ValueError(f"tables must be a C-contiguous float32[{total}] "
                                  f"array for {self.mapset.name}")
             if not tables.flags.writeable:
                 raise ValueError("tables must be writeable")
             self.q = tables
-        self.scales = arbiter.map_scales(self.resolutions, self.config.scale)
+        self.scales = arbiter.map_scales(self.specs, self.config.scale)
         self.alpha32 = np.float32(self.config.alpha)
         self.gamma32 = np.float32(self.config.gamma)
         self.eoi_weights = (float(eoi_weights[0]), float(eoi_weights[1]))
-        self._eois = np.zeros((0, 3), dtype=np.float64)  # the API door's EoI buffer
         self.rng = _check_rng(rng, seed)
         self.steps = 0
-        m = len(self.resolutions)
         # Scratch buffers shared with the kernels: no allocation per step.
-        self._s = np.zeros(m, dtype=np.int64)
-        self._s_t = np.zeros(m, dtype=np.int64)
-        self._y = np.zeros(int(self.ns.max() ** 2), dtype=np.float32)
+        self._y = np.zeros(self.arrays.max_targets, dtype=np.float32)
         self._qtot = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
+        self._st, self._kt, self._nst = self.arrays.stream_buffers()  # at decision time
+        self._st_t, self._kt_t, self._nst_t = self.arrays.stream_buffers()  # after the step
+        self._resize_eois(self.arrays.num_eois)
+
+    def _resize_eois(self, c: int) -> None:
+        self._eois = np.zeros((c, 3), dtype=np.float64)  # the API door's EoI buffer
+        self._es, self._ek = self.arrays.eoi_buffers(c)
+        self._body_t = np.zeros(4, dtype=np.float64)
 
     # -- config ---------------------------------------------------------------
     @property
@@ -220,68 +271,123 @@ class NeoRLAgent:
         return self.config.epsilon
 
     @property
+    def velocity_max(self) -> float:
+        return self.config.velocity_max
+
+    @property
     def num_learners(self) -> int:
         return self.mapset.num_learners
 
     def __repr__(self):
         c = self.config
+        vel = "" if all(sp.v == 1 for sp in self.specs) else f", velocity_max={c.velocity_max}"
         return (f"NeoRLAgent({self.name}, alpha={c.alpha}, gamma={c.gamma}, terminate={c.terminate}, "
-                f"scale={c.scale!r}, epsilon={c.epsilon}, steps={self.steps})")
+                f"scale={c.scale!r}, epsilon={c.epsilon}{vel}, steps={self.steps})")
 
     # -- views ----------------------------------------------------------------
     def _map_pos(self, map_) -> int:
-        if isinstance(map_, str):
-            return self.mapset.map_index(parse_map_name(map_))
         return self.mapset.map_index(map_)
 
+    def spec(self, map_) -> MapSpec:
+        """The MapSpec of a map named "N7v3" (or by resolution)."""
+        return self.specs[self._map_pos(map_)]
+
     def table(self, map_) -> np.ndarray:
-        """float32[N², 4, N²] = Q[s, a, k] of a map named "N7" or 7 (a view)."""
+        """float32[S, 4, K] = Q[s, a, k] of a map named "N7" / "N7v3" or 7 (a view)."""
         m = self._map_pos(map_)
-        return learners.map_table(self.q, self.qoff, m, self.resolutions[m])
+        return learners.map_table(self.q, self.qoff, m, self.specs[m])
 
     def learner(self, learner) -> np.ndarray:
-        """float32[N², 4] = Q_k[s, a] of one learner (``learner_<i>``, ``N7[r,c]`` or int; a view)."""
+        """float32[S, 4] = Q_k[s, a] of one learner (``learner_<i>``, ``N7[r,c]`` or int; a view)."""
         m, k = self.mapset.locate(learner)
-        return learners.learner_table(self.q, self.qoff, m, self.resolutions[m], k)
+        return learners.learner_table(self.q, self.qoff, m, self.specs[m], k)
+
+    def _state_grid(self, m: int) -> tuple[int, ...]:
+        """Shape of map m's states as a grid: (N, N), or (V, V, N, N) with a velocity suffix."""
+        sp = self.specs[m]
+        rows, cols = sp.modality.base_grid(sp.n)
+        return (rows, cols) if sp.v == 1 else (rows, cols, sp.v, sp.v)
+
+    def _grid_order(self, a: np.ndarray, m: int) -> np.ndarray:
+        shape = self._state_grid(m)
+        a = a.reshape(shape)
+        # s = base * V² + v: (row, col, vrow, vcol) -> (vrow, vcol, row, col), a V x V mosaic
+        return a if len(shape) == 2 else a.transpose(2, 3, 0, 1)
 
     def value_map(self, learner) -> np.ndarray:
-        """float32[N, N]: V_k(s) = max_a Q_k(s, a), indexed [row, col] of the agent's cell."""
+        """V_k(s) = max_a Q_k(s, a) on the state grid: float32[N, N] indexed [row, col] of the
+        body's cell, or float32[V, V, N, N] [vrow, vcol, row, col] for a velocity map."""
         m, _ = self.mapset.locate(learner)
-        n = self.resolutions[m]
-        return self.learner(learner).max(axis=1).reshape(n, n)
+        return self._grid_order(self.learner(learner).max(axis=1), m)
 
     def policy_map(self, learner) -> np.ndarray:
-        """int64[N, N]: argmax_a Q_k(s, a) per cell [row, col] (lowest thrust index on ties)."""
+        """argmax_a Q_k(s, a) on the state grid (int64, lowest thrust index on ties); shapes
+        as value_map."""
         m, _ = self.mapset.locate(learner)
-        n = self.resolutions[m]
-        return self.learner(learner).argmax(axis=1).astype(np.int64).reshape(n, n)
+        return self._grid_order(self.learner(learner).argmax(axis=1).astype(np.int64), m)
 
-    def q_field(self, eois, resolution: int | None = None, maps=None) -> np.ndarray:
-        """float64[R, R, 4]: Q_tot for the agent at the centre of each cell of an R x R grid.
+    def q_tot(self, body, eois) -> np.ndarray:
+        """float64[4]: Q_tot for the body (x, y[, vx, vy]) and EoIs (x, y, w) — the arbiter's kernels."""
+        e = arbiter.as_eois(eois)
+        b = np.zeros(4, dtype=np.float64)
+        given = np.asarray(body, dtype=np.float64).ravel()
+        if given.size not in (2, 4):
+            raise ValueError(f"body must be (x, y) or (x, y, vx, vy), got {body!r}")
+        b[:given.size] = given
+        st, kt, nst = self.arrays.stream_buffers()
+        es, ek = self.arrays.eoi_buffers(e.shape[0])
+        out = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
+        arbiter.observe_streams(self.mi, self.mf, b, e, st, kt, nst)
+        arbiter.observe_eois(self.mi, self.mf, e, st, es, ek)
+        arbiter.q_total(self.q, self.mi, es, ek, e, self.scales, out)
+        return out
+
+    def q_field(self, eois, resolution: int | None = None, maps=None,
+                velocity=(0.0, 0.0)) -> np.ndarray:
+        """float64[R, R, 4]: Q_tot for the body at the centre of each cell of an R x R grid.
 
         eois: rows (x, y, w) (or (x, y), w = 1) — the EoIs' positions and weights.
-        resolution: R, default the finest map's N; maps: resolutions to superpose
-        (default all; e.g. ``[7]`` for N7's scaled contribution alone). Indexed
-        [row, col, thrust]; computed by the arbiter's compiled superposition.
+        resolution: R, default the finest map's N; maps: maps to superpose, by name or
+        resolution (default all; e.g. ``[7]`` for N7's scaled contribution alone);
+        velocity: the body's (vx, vy) in pixels/s, read by maps with a velocity suffix.
+        Indexed [row, col, thrust]; computed by the arbiter's compiled superposition.
         """
         e = arbiter.as_eois(eois)
         r = max(self.resolutions) if resolution is None else int(resolution)
         if r < 1:
             raise ValueError(f"resolution must be >= 1, got {resolution!r}")
-        pos = [self._map_pos(n) for n in (self.resolutions if maps is None else maps)]
-        ns, scales = self.ns[pos], self.scales[pos]
-        qoff = np.ascontiguousarray(self.qoff[pos])  # q_total reads each map's start only
+        try:
+            vx, vy = (float(v) for v in velocity)
+        except (TypeError, ValueError):
+            raise ValueError(f"velocity must be (vx, vy) in pixels/s, got {velocity!r}") from None
+        pos = list(range(len(self.specs))) if maps is None else [
+            self._map_pos(n.name if isinstance(n, MapSpec) else n) for n in maps]
+        mi = np.ascontiguousarray(self.mi[pos])
+        mf = np.ascontiguousarray(self.mf[pos])
+        scales = np.ascontiguousarray(self.scales[pos])
+        st, kt, nst = (b[pos] for b in self.arrays.stream_buffers())
+        es, ek = (b[pos] for b in self.arrays.eoi_buffers(e.shape[0]))
         ex, ey = self.extent
         out = np.zeros((r, r, learners.NUM_THRUSTS), dtype=np.float64)
-        s = np.zeros(len(pos), dtype=np.int64)
+        body = np.zeros(4, dtype=np.float64)
+        body[2], body[3] = vx, vy
         for row in range(r):
             for col in range(r):
-                x, y = (col + 0.5) * ex / r, (row + 0.5) * ey / r
-                cells_of(x, y, ns, ex, ey, s)
-                arbiter.q_total(self.q, qoff, ns, ex, ey, s, e, scales, out[row, col])
+                body[0], body[1] = (col + 0.5) * ex / r, (row + 0.5) * ey / r
+                arbiter.observe_streams(mi, mf, body, e, st, kt, nst)
+                arbiter.observe_eois(mi, mf, e, st, es, ek)
+                arbiter.q_total(self.q, mi, es, ek, e, scales, out[row, col])
         return out
 
     # -- the API door ---------------------------------------------------------
+    def _check_body(self, x: float, y: float, what: str) -> None:
+        ex, ey = self.extent
+        if not (-1e-9 <= x <= ex + 1e-9 and -1e-9 <= y <= ey + 1e-9):
+            raise ValueError(
+                f"{what} puts the body at ({x:g}, {y:g}), outside this agent's board "
+                f"[0, {ex:g}] x [0, {ey:g}]: the agent was built for another board size; "
+                "build it with the env's extent, e.g. make_agent(config, env)")
+
     def _observed_eois(self, observation) -> tuple[np.ndarray, np.ndarray]:
         """(the observation as float64, the agent's EoI buffer filled from it)."""
         obs = np.asarray(observation, dtype=np.float64)
@@ -290,7 +396,8 @@ class NeoRLAgent:
                              f"got shape {obs.shape}")
         c = (obs.size - 4) // 3
         if self._eois.shape[0] != c:
-            self._eois = np.zeros((c, 3), dtype=np.float64)
+            self._resize_eois(c)
+        self._check_body(float(obs[0]), float(obs[1]), "the observation")
         arbiter.eois_from_observation(obs, self.eoi_weights[0], self.eoi_weights[1], self._eois)
         return obs, self._eois
 
@@ -301,9 +408,9 @@ class NeoRLAgent:
     def act(self, observation) -> int:
         """Greedy thrust (0 up, 1 left, 2 right, 3 down) by superposition; the fast loop's kernel."""
         obs, eois = self._observed_eois(observation)
-        return int(arbiter.act(self.q, self.qoff, self.ns, self.extent[0], self.extent[1],
-                               float(obs[0]), float(obs[1]), eois, self.scales,
-                               self.config.epsilon, self.rng, self._s, self._qtot))
+        return int(arbiter.act(self.q, self.mi, self.mf, obs, eois, self.scales,
+                               self.config.epsilon, self.rng, self._st, self._kt, self._nst,
+                               self._es, self._ek, self._qtot))
 
     def learn(self, observation, action, next_observation, info=None) -> bool:
         """Update every learner from the body transition observation -> next_observation.
@@ -311,8 +418,8 @@ class NeoRLAgent:
         info (the env's step info) decides what the transition is:
         ``info["transition"]`` False (dead board, status 2) means no transition:
         nothing is learnt; ``info["board_reset"]`` True means next_observation
-        already shows the new board, so s' is ``info["player_before_reset"]``
-        (the post-move position), never the centre the reset put the player at.
+        already shows the new board, so s' is read from ``info["player_before_reset"]``
+        (the post-move x, y, vx, vy), never the centre the reset put the player at.
         Returns whether a transition was learnt.
         """
         if info is not None and not info.get("transition", True):
@@ -320,32 +427,61 @@ class NeoRLAgent:
         a = int(action)
         if not 0 <= a < learners.NUM_THRUSTS:
             raise ValueError(f"action {action!r} is not a thrust 0..3 (the neoRL agent never uses NOOP)")
-        obs = np.asarray(observation, dtype=np.float64)
+        obs, eois = self._observed_eois(observation)
+        body_t = self._body_t
         if info is not None and info.get("board_reset", False):
             if "player_before_reset" not in info:
                 raise ValueError("info['board_reset'] is set but info['player_before_reset'] is "
                                  "missing: the post-move position is needed as s'")
-            x_t, y_t = (float(v) for v in np.asarray(info["player_before_reset"])[:2])
+            before = np.asarray(info["player_before_reset"], dtype=np.float64)
+            if before.size < 4 and any(sp.v > 1 for sp in self.specs):
+                raise ValueError("info['player_before_reset'] must hold (x, y, vx, vy): maps "
+                                 "with a velocity suffix need the post-move velocity")
+            body_t[:] = 0.0
+            body_t[:min(4, before.size)] = before[:4]
+            eois_t = eois  # the streams' EoIs after the step (place maps do not read them)
         else:
             nxt = np.asarray(next_observation, dtype=np.float64)
-            x_t, y_t = float(nxt[0]), float(nxt[1])
-        ex, ey = self.extent
-        cells_of(float(obs[0]), float(obs[1]), self.ns, ex, ey, self._s)
-        learners.learn_from_positions(self.q, self.qoff, self.ns, ex, ey, self._s, a, x_t, y_t,
-                                      self._s_t, self.alpha32, self.gamma32, self.config.terminate,
-                                      self._y)
+            body_t[:] = nxt[:4]
+            eois_t = eois
+        self._check_body(float(body_t[0]), float(body_t[1]), "the next observation")
+        # s: the streams at decision time (the same kernel act ran).
+        arbiter.observe_streams(self.mi, self.mf, obs, eois, self._st, self._kt, self._nst)
+        learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, a,
+                                 self._st_t, self._kt_t, self._nst_t, self.alpha32, self.gamma32,
+                                 self.config.terminate, self._y)
         self.steps += 1
         return True
 
 
-def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_weights=(1.0, -1.0)):
-    """The agent a config names, drawing from agent_generator(seed)."""
+def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_weights=None,
+               num_eois=None):
+    """The agent a config names, drawing from agent_generator(seed).
+
+    extent: the board — (W − 2r, H − 2r), a GameParams or an env (then the creeps'
+    rewards give the EoI weights and their number the buffers, unless given).
+    """
     if isinstance(config, str):
         config = AgentConfig(name=config)
     if not isinstance(config, AgentConfig):
         raise ValueError(f"config must be an AgentConfig, got {type(config).__name__}")
+    params = _board_params(extent)
+    if eoi_weights is None:
+        eoi_weights = (params.reward_good, params.reward_bad) if params is not None else (1.0, -1.0)
+    if num_eois is None:
+        num_eois = params.num_creeps if params is not None else 8
     if config.is_brownian:
         return BrownianAgent(seed=seed)
-    return NeoRLAgent(config.resolutions, alpha=config.alpha, gamma=config.gamma,
+    return NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
-                      extent=extent, seed=seed, eoi_weights=eoi_weights)
+                      extent=_board_extent(extent), seed=seed, eoi_weights=eoi_weights,
+                      velocity_max=config.velocity_max, num_eois=num_eois)
+
+
+def _board_params(board):
+    """The GameParams-like object behind a board argument (an env or GameParams), else None."""
+    for attr in ("unwrapped", "params"):
+        inner = getattr(board, attr, None)
+        if inner is not None and inner is not board:
+            return _board_params(inner)
+    return board if hasattr(board, "extent") and hasattr(board, "num_creeps") else None

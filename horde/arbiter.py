@@ -2,16 +2,18 @@
 
 The control problem is never learnt as such: the agent's action values are
 the weighted sum of the prediction learners aimed at the cells where the
-elements of interest (EoIs, the creeps) are (neorl-method.md, "Arbiter"):
+elements of interest (EoIs, the creeps) are (docs/method.md, "Arbiter"):
 
-    Q_tot(s, a) = Σ_maps scale_N Σ_i w_i Q_N[s_N, a, cell_N(EoI_i)]
+    Q_tot(s, a) = Σ_maps scale_N Σ_i w_i Q_N[s_N,i, a, k_N,i]
 
-with w_i the reward of the EoI's kind and scale_N = N² ("inversely
-proportional to the size of the receptive field", the paper), N or 1 as
-options.  The action is argmax_a Q_tot, ties broken uniformly at random with a
+with w_i the reward of the EoI's kind, (s_N,i, k_N,i) the state row and target
+column that the map's modality names for EoI i (place cells: the body's state
+and the EoI's own cell, ``Q_N[s_N, a, cell_N(EoI_i)]``; horde.maps), and
+scale_N = N² ("inversely proportional to the size of the receptive field", the
+paper), N or 1 as options.  The action is argmax_a Q_tot, ties broken uniformly at random with a
 draw from the agent's generator (a draw happens only when there is a tie),
 optional ε-greedy; NOOP is never chosen.  The sums are accumulated in float64
-(maps outer, EoIs inner), reading ``Q[s, :, k]`` of each map.  EoIs are passed
+(maps outer, EoIs inner), reading ``Q[s_i, :, k_i]`` of each map.  EoIs are passed
 as ``eois: float64[C, 3]`` rows ``(x, y, w)`` — the Gymnasium observation's
 creep block ``(x, y, kind)`` has exactly this shape.
 """
@@ -24,7 +26,7 @@ from numba import njit
 
 from horde._jit import source_salt
 from horde.learners import NUM_THRUSTS
-from horde.nres import cell_of, cells_of
+from horde.maps import KERNEL_MODULES, MI_K, MI_QOFF, observe_eois, observe_streams
 
 
 class Scale(str, Enum):
@@ -72,7 +74,7 @@ def eois_from_observation(obs, w_good, w_bad, eois):
     """Fill eois: float64[C, 3] with rows (x, y, w) from a WaterWorld observation.
 
     obs: float64[4 + 3C] = x, y, vx, vy, then x, y, kind per creep (docs/contracts.md);
-    w = w_good for kind > 0 (GOOD), else w_bad: the reward of the kind (neorl-method.md).
+    w = w_good for kind > 0 (GOOD), else w_bad: the reward of the kind (docs/method.md).
     """
     for j in range(eois.shape[0]):
         eois[j, 0] = obs[4 + 3 * j]
@@ -80,10 +82,13 @@ def eois_from_observation(obs, w_good, w_bad, eois):
         eois[j, 2] = w_good if obs[6 + 3 * j] > 0.0 else w_bad
 
 
-def map_scales(resolutions, scale) -> np.ndarray:
-    """float64[M]: scale_N for each map."""
+def map_scales(maps, scale) -> np.ndarray:
+    """float64[M]: scale_N for each map (maps: a name, resolutions or MapSpecs)."""
+    from horde.modality import as_specs
+
     s = Scale.parse(scale)
-    return np.array([s.factor(n) for n in resolutions], dtype=np.float64)
+    return np.array([s.factor(m.modality.scale_resolution(m.n)) for m in as_specs(maps)],
+                    dtype=np.float64)
 
 
 @njit(cache=True, inline="always")
@@ -135,35 +140,34 @@ def select_action(qtot, epsilon, rng):
 
 
 def _build_superposition(salt):
-    """q_total and act, keyed to the source of nres and learners (see horde._jit)."""
+    """q_total and act, keyed to the source of the maps' kernels (see horde._jit)."""
 
     @njit(cache=True, inline="always")
-    def q_total(q, qoff, ns, ex, ey, s, eois, scales, out):
+    def q_total(q, mi, es, ek, eois, scales, out):
         """Q_tot(s, ·) into out: float64[4].
 
-        q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
-        ex, ey: float64 map extent; s: int64[M] the agent's cell in each map;
-        eois: float64[C, >=3] rows (x, y, w); scales: float64[M].
+        q: float32[total] flat tables; mi: int64[M, 6] compiled map arrays (horde.maps);
+        es, ek: int64[M, C] the state row and target column each EoI reads in each map
+        (horde.maps.observe_eois); eois: float64[C, >=3] rows (x, y, w); scales: float64[M].
         """
-        salt  # cache key (horde._jit): recompile when nres / learners change
+        salt  # cache key (horde._jit): recompile when a map's kernels change
         for a in range(NUM_THRUSTS):
             out[a] = 0.0
         C = eois.shape[0]
-        for m in range(ns.shape[0]):
-            n = ns[m]
-            K = n * n
-            r = qoff[m] + s[m] * NUM_THRUSTS * K  # row block Q[s, :, :]
+        for m in range(mi.shape[0]):
+            K = mi[m, MI_K]
+            base = mi[m, MI_QOFF]
             acc0 = 0.0
             acc1 = 0.0
             acc2 = 0.0
             acc3 = 0.0
             for i in range(C):
-                k = cell_of(eois[i, 0], eois[i, 1], n, ex, ey)
+                r = base + es[m, i] * NUM_THRUSTS * K + ek[m, i]  # Q[s_i, 0, k_i]
                 w = eois[i, 2]
-                acc0 += w * q[r + k]
-                acc1 += w * q[r + K + k]
-                acc2 += w * q[r + 2 * K + k]
-                acc3 += w * q[r + 3 * K + k]
+                acc0 += w * q[r]
+                acc1 += w * q[r + K]
+                acc2 += w * q[r + 2 * K]
+                acc3 += w * q[r + 3 * K]
             sc = scales[m]
             out[0] += sc * acc0
             out[1] += sc * acc1
@@ -171,18 +175,21 @@ def _build_superposition(salt):
             out[3] += sc * acc3
 
     @njit(cache=True, inline="always")
-    def act(q, qoff, ns, ex, ey, x, y, eois, scales, epsilon, rng, s, qtot):
-        """The neoRL agent's action at player position (x, y): int64 thrust.
+    def act(q, mi, mf, body, eois, scales, epsilon, rng, st, kt, nst, es, ek, qtot):
+        """The neoRL agent's action for the body (x, y, vx, vy) = body[:4]: int64 thrust.
 
-        Writes the agent's cells (s: int64[M]) and Q_tot (qtot: float64[4]) into
-        the given buffers, so the caller can learn from s without recomputing it.
+        Writes the maps' streams at decision time (st, kt, nst: the s of the coming
+        transition, horde.maps.observe_streams), each EoI's reading (es, ek) and Q_tot
+        (qtot: float64[4]) into the given buffers, so the caller learns from st
+        without recomputing it.
         """
         salt  # cache key (horde._jit)
-        cells_of(x, y, ns, ex, ey, s)
-        q_total(q, qoff, ns, ex, ey, s, eois, scales, qtot)
+        observe_streams(mi, mf, body, eois, st, kt, nst)
+        observe_eois(mi, mf, eois, st, es, ek)
+        q_total(q, mi, es, ek, eois, scales, qtot)
         return select_action(qtot, epsilon, rng)
 
     return q_total, act
 
 
-q_total, act = _build_superposition(source_salt("horde.nres", "horde.learners"))
+q_total, act = _build_superposition(source_salt(*KERNEL_MODULES, "horde.learners"))

@@ -26,9 +26,10 @@ import numpy as np
 from horde import __version__
 from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent
 from horde.learners import table_offsets
+from horde.modality import as_specs
 
 FORMAT = "horde-checkpoint"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: maps by name ("N7v3"), velocity_max in the agent config; 1 read too
 _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
 
 
@@ -47,7 +48,7 @@ def _crc32(a: np.ndarray) -> int:
 def metadata(agent) -> dict:
     """The JSON metadata that save() writes for an agent."""
     if isinstance(agent, NeoRLAgent):
-        maps = list(agent.resolutions)
+        maps = [sp.name for sp in agent.specs]
         extent = list(agent.extent)
         weights = list(agent.eoi_weights)
     elif isinstance(agent, BrownianAgent):
@@ -64,7 +65,8 @@ def metadata(agent) -> dict:
         "eoi_weights": weights,
         "steps": int(agent.steps),
         "rng_state": agent.rng.bit_generator.state,
-        "table_layout": "flat float32; map m: Q[s, a, k] of shape (N^2, 4, N^2), C order",
+        "table_layout": ("flat float32; map m: Q[s, a, k] of shape (states, 4, targets), C order "
+                         "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2))"),
         "tables_crc32": None,
     }
 
@@ -137,7 +139,8 @@ def load(path):
                               f"(this horde {__version__} reads versions 1..{FORMAT_VERSION})")
     try:
         config = AgentConfig.from_dict(meta["agent"])
-        maps = tuple(int(n) for n in meta["maps"])
+        # version 1 listed place maps by resolution, version 2 lists every map by name
+        maps = tuple(sp.key for sp in as_specs(meta["maps"])) if meta["maps"] else ()
         steps = int(meta["steps"])
         crc = int(meta["tables_crc32"])
         rng_state = meta["rng_state"]
@@ -146,9 +149,9 @@ def load(path):
     if tables.dtype != np.float32 or tables.ndim != 1:
         raise CheckpointError(f"{path}: tables must be a flat float32 array, got "
                               f"{tables.dtype}{list(tables.shape)}")
-    if maps != config.resolutions:
-        raise CheckpointError(f"{path}: maps {maps} disagree with agent name {config.name!r}")
-    expected = int(table_offsets(maps)[-1]) if maps else 0
+    if maps != tuple(sp.key for sp in config.maps):
+        raise CheckpointError(f"{path}: maps {meta['maps']} disagree with agent name {config.name!r}")
+    expected = int(table_offsets(config.maps)[-1]) if maps else 0
     if tables.size != expected:
         raise CheckpointError(f"{path}: tables hold {tables.size} floats, {config.name} needs {expected}")
     if _crc32(tables) != crc:
@@ -168,9 +171,10 @@ def load(path):
             raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
         if not tables.flags.writeable:
             tables = tables.copy()
-        agent = NeoRLAgent(maps, alpha=config.alpha, gamma=config.gamma,
+        agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
-                           eoi_weights=weights, tables=tables)
+                           eoi_weights=weights, tables=tables,
+                           velocity_max=config.velocity_max)
     agent.steps = steps
     return agent

@@ -1,17 +1,19 @@
 """The OVF learners of a set of maps as tables Q[s, a, k]; the compiled update.
 
-Every cell k of a map of resolution N owns one tabular Q-learner over the
-agent's cell s in that map and the four thrusts a; its cumulant is
-``c_k = [s' == k]`` (neorl-method.md, "Learners").  All N² learners of one map
-live in one float32 table ``Q[s, a, k]`` (state, thrust, target cell), laid out
-so that the slices one transition touches are contiguous: the update reads
-``Q[s', :, :]`` (4 rows of N² floats) and writes ``Q[s, a, :]`` (one row),
-with the inner loops running over the targets k, where they vectorise.
-All maps of an agent share ONE flat float32 buffer; map m occupies
-``q[qoff[m]:qoff[m + 1]]`` and is viewed (never copied) as
-``(N², 4, N²)``.  One compiled function, :func:`learn_maps`, updates every
-learner of every map from one body transition; it is the only place the
-learning rule is written, and both the fast loop and the API door call it.
+Every target k of a map (for place cells ``N<n>``: every cell) owns one tabular
+Q-learner over the map's state s and the four thrusts a; its cumulant is 1 when
+the stream it learns from arrives at k (for place cells ``c_k = [s' == k]``,
+docs/method.md, "Learners"; other modalities: horde.modality).  All learners of
+one map live in one float32 table ``Q[s, a, k]`` (state, thrust, target), laid
+out so that the slices one transition touches are contiguous: the update reads
+``Q[s', :, :]`` (4 rows of K floats) and writes ``Q[s, a, :]`` (one row), with
+the inner loops running over the targets k, where they vectorise.  All maps of
+an agent share ONE flat float32 buffer; map m occupies ``q[qoff[m]:qoff[m + 1]]``
+and is viewed (never copied) as ``(S, 4, K)`` (``(N², 4, N²)`` for ``N<n>``).
+One compiled function, :func:`update_map`, is the learning rule applied to all
+learners of a map from one transition; :func:`learn_streams` applies it to
+every stream of every map of a step, and both the fast loop and the API door
+call it (through :func:`learn_from_body`).
 
 Arithmetic is float32 throughout, with no fast-math flags: the update is
 bit-for-bit the plain scalar rule ``Q_k(s,a) += α (y_k − Q_k(s,a))`` with
@@ -24,45 +26,57 @@ import numpy as np
 from numba import njit
 
 from horde._jit import source_salt
-from horde.nres import cells_of
+from horde.maps import KERNEL_MODULES, MI_K, MI_QOFF, observe_streams
 
 NUM_THRUSTS = 4  # up, left, right, down; the neoRL agent never uses NOOP (paper)
 
 
-def table_offsets(resolutions) -> np.ndarray:
-    """int64[M + 1]: where each map's table starts in the flat buffer (in floats)."""
-    ns = np.asarray(resolutions, dtype=np.int64)
-    sizes = ns**4 * NUM_THRUSTS
-    off = np.zeros(len(ns) + 1, dtype=np.int64)
-    off[1:] = np.cumsum(sizes)
+def _specs(maps):
+    from horde.modality import as_specs
+    return as_specs(maps)
+
+
+def table_offsets(maps) -> np.ndarray:
+    """int64[M + 1]: where each map's table starts in the flat buffer (in floats).
+
+    maps: a name (``"N3+N7v3"``), resolutions (place maps) or MapSpecs; map m's
+    table holds num_states x 4 x num_targets floats (``N⁴ x 4`` for ``N<n>``).
+    """
+    specs = _specs(maps)
+    off = np.zeros(len(specs) + 1, dtype=np.int64)
+    off[1:] = np.cumsum([s.table_floats for s in specs])
     return off
 
 
-def allocate_tables(resolutions) -> np.ndarray:
+def allocate_tables(maps) -> np.ndarray:
     """A zeroed flat float32 buffer for the tables of the given maps (Q starts at 0).
 
     np.zeros takes fresh zero pages from the OS, so an N90 table (1.05 GB)
     costs resident memory only where the learners have actually written.
     """
-    return np.zeros(int(table_offsets(resolutions)[-1]), dtype=np.float32)
+    return np.zeros(int(table_offsets(maps)[-1]), dtype=np.float32)
 
 
-def map_table(q: np.ndarray, qoff: np.ndarray, m: int, n: int) -> np.ndarray:
-    """View ``float32[N², 4, N²]`` = Q[s, a, k] of map m inside the flat buffer (no copy)."""
-    k = n * n
-    view = q[qoff[m] : qoff[m + 1]].reshape(k, NUM_THRUSTS, k)
+def map_table(q: np.ndarray, qoff: np.ndarray, m: int, spec) -> np.ndarray:
+    """View ``float32[S, 4, K]`` = Q[s, a, k] of map m inside the flat buffer (no copy).
+
+    spec: the map's MapSpec, or its resolution n for a place map ``N<n>`` (S = K = n²).
+    """
+    s_, k = (spec * spec, spec * spec) if isinstance(spec, (int, np.integer)) else (
+        spec.num_states, spec.num_targets)
+    view = q[qoff[m] : qoff[m + 1]].reshape(s_, NUM_THRUSTS, k)
     assert np.shares_memory(view, q)
     return view
 
 
-def learner_table(q: np.ndarray, qoff: np.ndarray, m: int, n: int, k: int) -> np.ndarray:
-    """View ``float32[N², 4]`` = Q_k[s, a] of the single learner k of map m (strided, no copy)."""
-    return map_table(q, qoff, m, n)[:, :, k]
+def learner_table(q: np.ndarray, qoff: np.ndarray, m: int, spec, k: int) -> np.ndarray:
+    """View ``float32[S, 4]`` = Q_k[s, a] of the single learner k of map m (strided, no copy)."""
+    return map_table(q, qoff, m, spec)[:, :, k]
 
 
 @njit(cache=True, inline="always")
 def ovf_target(c_t, q_t, gamma, terminate):
-    """One learner's target (float32): the rule of neorl-method.md, written once.
+    """One learner's target (float32): the rule of docs/method.md, written once.
 
     c_t: its cumulant; q_t: max_a' Q_k(s_t, a'); with Horde-style termination
     ``y = c_t + γ (1 − c_t) q_t`` (its episode ends on arrival), else ``c_t + γ q_t``.
@@ -79,16 +93,17 @@ def ovf_update(q_tm1, y, alpha):
 
 
 @njit(cache=True, inline="always")
-def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
-    """Update all learners of one map from one transition (s_tm1, a_tm1, s_t).
+def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, terminate, y):
+    """Update all learners of one map from one transition (s_tm1, a_tm1, s_t) into target k_t.
 
-    q: float32[...] flat buffer; the map's table ``Q[s, a, k]`` (float32[K, 4, K],
-    K = num_cells) starts at ``q[base]``.  s_tm1, s_t: int64 cells of the agent
-    before / after the move; a_tm1: int64 thrust.  alpha, gamma: float32;
-    terminate: bool (Horde-style termination on arrival, neorl-method.md).
-    y: float32[>= K] scratch for the targets (no allocation per step).
+    q: float32[...] flat buffer; the map's table ``Q[s, a, k]`` (float32[S, 4, K],
+    K = num_cells targets) starts at ``q[base]``.  s_tm1, s_t: int64 states of the
+    stream before / after the move; k_t: int64 the target the stream is in after it
+    (for a place map ``N<n>``, k_t == s_t: the new cell); a_tm1: int64 thrust.
+    alpha, gamma: float32; terminate: bool (Horde-style termination on arrival,
+    docs/method.md).  y: float32[>= K] scratch for the targets (no allocation per step).
 
-    For every learner k:  q_t = max_a' Q[s_t, a', k];  c_t = [k == s_t];
+    For every learner k:  q_t = max_a' Q[s_t, a', k];  c_t = [k == k_t];
     y_k = c_t + γ (1 − c_t) q_t  (terminate)  or  c_t + γ q_t  (no termination);
     Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
     """
@@ -118,10 +133,10 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y
         if v > m:
             m = v
         y[k] = ovf_target(zero, m, gamma, terminate)
-    # The one learner whose cell was entered: c = 1 (its max recomputed, 4 reads).
-    k = np.uint64(s_t)
+    # The one learner whose target was entered: c = 1 (its max recomputed, 4 reads).
+    k = np.uint64(k_t)
     m = max(max(q[r0 + k], q[r1 + k]), max(q[r2 + k], q[r3 + k]))
-    y[s_t] = ovf_target(np.float32(1.0), m, gamma, terminate)
+    y[k_t] = ovf_target(np.float32(1.0), m, gamma, terminate)
     # Pass 2: Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
     w = np.uint64(base + (s_tm1 * NUM_THRUSTS + a_tm1) * num_cells)
     for k in range(K):
@@ -129,17 +144,22 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y
 
 
 @njit(cache=True, inline="always")
-def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
-    """Update every learner of every map from one body transition.
+def learn_streams(q, mi, st_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y):
+    """Update every learner of every map from the step's streams (one body transition).
 
-    q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
-    s_tm1, s_t: int64[M] the agent's cells in each map before / after;
-    a_tm1: int64 thrust; alpha, gamma: float32; terminate: bool;
-    y: float32[>= max N²] scratch.
+    q: float32[total] flat tables; mi: int64[M, 6] the compiled map arrays
+    (horde.maps); st_tm1, st_t: int64[M, J] each stream's state before / after;
+    kt_t: int64[M, J] the target each stream is in after the step; nst: int64[M]
+    streams per map (1 for place maps); a_tm1: int64 thrust; alpha, gamma: float32;
+    terminate: bool; y: float32[>= max K] scratch. Streams in order, each update
+    reading the table as the previous one left it.
     """
-    for m in range(ns.shape[0]):
-        n = ns[m]
-        update_map(q, qoff[m], n * n, s_tm1[m], a_tm1, s_t[m], alpha, gamma, terminate, y)
+    for m in range(mi.shape[0]):
+        base = mi[m, MI_QOFF]
+        k = mi[m, MI_K]
+        for j in range(nst[m]):
+            update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], alpha, gamma,
+                       terminate, y)
 
 
 @njit(cache=True, inline="always")
@@ -164,19 +184,21 @@ def learn_learners(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamm
         q[w] = ovf_update(q[w], y, alpha)
 
 
-def _build_learn_from_positions(salt):
+def _build_learn_from_body(salt):
     @njit(cache=True, inline="always")
-    def learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a_tm1, x_t, y_t, s_t, alpha, gamma,
-                             terminate, y):
-        """learn_maps with s_t computed from the post-move position (x_t, y_t).
+    def learn_from_body(q, mi, mf, body_t, eois_t, st_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma,
+                        terminate, y):
+        """learn_streams with the streams after the step observed from the body and EoIs.
 
-        s_t: int64[M] is written (the new cells) so the caller can reuse them.
+        body_t: float64[>= 4] the body's post-move (x, y, vx, vy), read before any board
+        reset; eois_t: float64[C, >= 3] the EoIs as the streams see them after the step.
+        st_t, kt_t, nst are written (the new states) so the caller can reuse them.
         """
-        salt  # cache key (horde._jit): recompile when nres changes
-        cells_of(x_t, y_t, ns, ex, ey, s_t)
-        learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y)
+        salt  # cache key (horde._jit): recompile when a modality's kernels change
+        observe_streams(mi, mf, body_t, eois_t, st_t, kt_t, nst)
+        learn_streams(q, mi, st_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y)
 
-    return learn_from_positions
+    return learn_from_body
 
 
-learn_from_positions = _build_learn_from_positions(source_salt("horde.nres"))
+learn_from_body = _build_learn_from_body(source_salt(*KERNEL_MODULES))

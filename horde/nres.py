@@ -2,7 +2,7 @@
 
 A map of resolution N tiles the square the player's capture-box centre can
 occupy, ``[0, ex] x [0, ey]`` with ``(ex, ey) = (W - 2r, H - 2r)``, into N x N
-mutually exclusive cells (neorl-method.md, "NRES place-cell maps").  A position
+mutually exclusive cells (docs/method.md, "NRES place-cell maps").  A position
 maps to ``col = floor(x / ex * N)``, ``row = floor(y / ey * N)``, both clipped
 to ``[0, N - 1]``, and to the cell index ``row * N + col`` (row-major).  The
 same formula, clipped, maps the elements of interest (creeps), so every cell an
@@ -25,9 +25,8 @@ from numba import njit
 
 LearnerName = Union[int, np.integer, str]
 
-_LABEL_RE = re.compile(r"^\s*N(\d+)\s*\[\s*(-?\d+)\s*,\s*(-?\d+)\s*\]\s*$")
+_LABEL_RE = re.compile(r"^\s*([A-Za-z]+\d+(?:v\d+)?)\s*\[\s*(-?\d+)\s*,\s*(-?\d+)\s*\]\s*$")
 _INDEX_RE = re.compile(r"^\s*learner_(\d+)\s*$")
-_MAP_RE = re.compile(r"^N(\d+)$")
 
 
 @njit(cache=True, inline="always")
@@ -36,7 +35,7 @@ def axis_bin(u, extent, n):
 
     u: float64 position (pixels); extent: float64 side of the tiled square;
     n: int64 resolution.  Returns int64.  The division comes before the
-    multiplication, exactly as neorl-method.md writes it, so that Python and
+    multiplication, exactly as docs/method.md writes it, so that Python and
     compiled callers agree to the bit.
     """
     b = math.floor(u / extent * n)
@@ -68,37 +67,29 @@ def cells_of(x, y, ns, ex, ey, out):
 
 
 def parse_map_name(name: str) -> int:
-    """``"N7"`` -> 7.  Raises ValueError for anything else (including N0)."""
-    if not isinstance(name, str):
-        raise ValueError(f"map name must be a string like 'N7', got {name!r}")
-    m = _MAP_RE.match(name.strip())
-    if m is None:
-        raise ValueError(f"bad map name {name!r}: expected 'N<k>' with k >= 1, e.g. 'N7'")
-    n = int(m.group(1))
-    if n < 1:
-        raise ValueError(f"bad map name {name!r}: resolution must be >= 1")
-    return n
+    """``"N7"`` -> 7: the resolution of a place map. Raises ValueError for anything else."""
+    from horde.modality import parse_map
+
+    spec = parse_map(name)
+    if not spec.is_place or spec.v_given:
+        raise ValueError(f"bad map name {name!r}: expected a place map 'N<k>' with k >= 1, e.g. 'N7'")
+    return spec.n
 
 
 def parse_resolutions(name: str) -> tuple[int, ...]:
-    """``"N3+N7+N23"`` -> (3, 7, 23); ``"N10"`` -> (10,).
+    """``"N3+N7+N23"`` -> (3, 7, 23); ``"N10"`` -> (10,): a set of place maps only.
 
-    Raises ValueError for an empty part, a bad part, N0, or a map listed twice.
+    Raises ValueError for an empty part, a bad part, N0, a map listed twice, or a map
+    of another modality (for those use ``horde.modality.parse_maps``).
     """
-    if not isinstance(name, str) or not name.strip():
-        raise ValueError(f"bad agent/map-set name {name!r}: expected e.g. 'N7' or 'N3+N7+N23'")
-    parts = name.strip().split("+")
-    res = []
-    for part in parts:
-        if not part.strip():
-            raise ValueError(f"bad map-set name {name!r}: empty part between '+'")
-        res.append(parse_map_name(part))
-    dup = sorted({n for n in res if res.count(n) > 1})
-    if dup:
-        raise ValueError(
-            f"bad map-set name {name!r}: map(s) {', '.join('N%d' % n for n in dup)} listed twice"
-        )
-    return tuple(res)
+    from horde.modality import parse_maps
+
+    specs = parse_maps(name)
+    other = [s.name for s in specs if not s.is_place or s.v_given]
+    if other:
+        raise ValueError(f"bad map-set name {name!r}: {', '.join(other)} is not a plain place map "
+                         "'N<k>' (resolutions name place maps only)")
+    return tuple(s.n for s in specs)
 
 
 def validate_resolutions(resolutions: Iterable[int]) -> tuple[int, ...]:
@@ -181,62 +172,98 @@ class PlaceCellMap:
 
 
 class MapSet:
-    """An ordered multi-resolution set of maps and the names of their learners.
+    """An ordered set of maps (any modalities) and the names of their learners.
 
-    resolutions: e.g. (3, 7, 23); extent: (ex, ey) as for PlaceCellMap.
-    Learner ``i`` (global, ``learner_<i>``) belongs to map ``m`` with
-    ``offsets[m] <= i < offsets[m + 1]``, cell ``i - offsets[m]``.
+    maps: a name (``"N3+N7v3+N23"``), resolutions (place maps, e.g. (3, 7, 23)) or
+    MapSpecs (horde.modality); extent: (ex, ey) as for PlaceCellMap. Learner ``i``
+    (global, ``learner_<i>``) belongs to map ``m`` with
+    ``offsets[m] <= i < offsets[m + 1]``, target ``i - offsets[m]``; its label is
+    ``<map>[row,col]`` (``N7[2,4]``, ``N7v3[2,4]``: a place map's targets are its
+    cells, whatever its velocity suffix).
 
-    Arrays for compiled code: ``ns: int64[M]`` resolutions and
-    ``offsets: int64[M + 1]`` global learner offsets.
+    Arrays: ``ns: int64[M]`` resolutions and ``offsets: int64[M + 1]`` global learner
+    offsets. ``maps[m]`` is the PlaceCellMap of a place map's target cells.
     """
 
-    def __init__(self, resolutions: Sequence[int] | str = (3, 7, 23), extent=(226.0, 226.0)):
-        if isinstance(resolutions, str):
-            resolutions = parse_resolutions(resolutions)
-        self.resolutions = validate_resolutions(resolutions)
+    def __init__(self, maps: Sequence[int] | str = (3, 7, 23), extent=(226.0, 226.0)):
+        from horde.modality import as_specs
+
+        self.specs = as_specs(maps)
         self.extent = _validate_extent(extent)
-        self.maps = tuple(PlaceCellMap(n, self.extent) for n in self.resolutions)
+        self.resolutions = tuple(s.n for s in self.specs)
+        self.maps = tuple(PlaceCellMap(s.n, self.extent) if s.is_place else None
+                          for s in self.specs)
         self.ns = np.array(self.resolutions, dtype=np.int64)
-        self.offsets = np.zeros(len(self.resolutions) + 1, dtype=np.int64)
-        self.offsets[1:] = np.cumsum(self.ns * self.ns)
-        self._by_n = {n: m for m, n in enumerate(self.resolutions)}
+        self.offsets = np.zeros(len(self.specs) + 1, dtype=np.int64)
+        self.offsets[1:] = np.cumsum([s.num_targets for s in self.specs])
+        self._by_name = {s.name: m for m, s in enumerate(self.specs)}
+        self._grids = [s.modality.target_grid(s.n) for s in self.specs]
 
     # -- basics ---------------------------------------------------------------
     @property
     def name(self) -> str:
         """Canonical name, e.g. ``"N3+N7+N23"``."""
-        return "+".join(f"N{n}" for n in self.resolutions)
+        return "+".join(s.name for s in self.specs)
 
     @property
     def num_learners(self) -> int:
         return int(self.offsets[-1])
 
+    @property
+    def place_only(self) -> bool:
+        """Whether every map is a plain place map ``N<n>`` (the paper's agents)."""
+        return all(s.is_place and s.v == 1 for s in self.specs)
+
     def __len__(self) -> int:
-        return len(self.maps)
+        return len(self.specs)
 
     def __iter__(self):
-        return iter(self.maps)
+        return iter(self.specs)
 
     def __repr__(self) -> str:
         return f"MapSet({self.name}, extent={self.extent})"
 
-    def map_index(self, n: int) -> int:
-        """Position of the map of resolution n in this set."""
-        try:
-            return self._by_n[int(n)]
-        except (KeyError, TypeError, ValueError):
-            raise ValueError(f"no map N{n} in {self.name}; maps are {self.name}") from None
+    def map_index(self, map_) -> int:
+        """Position in this set of a map given by name (``"N7v3"``) or by resolution n.
+
+        A bare n names the place map ``N<n>`` (or the only map of resolution n).
+        """
+        if isinstance(map_, str):
+            from horde.modality import parse_map
+
+            try:
+                key = parse_map(map_).key
+            except ValueError as exc:
+                raise ValueError(f"{exc}; maps of this agent are {self.name}") from None
+            for m, s in enumerate(self.specs):
+                if s.key == key:
+                    return m
+            raise ValueError(f"no map {map_.strip()} in {self.name}; maps are {self.name}")
+        if isinstance(map_, bool) or not isinstance(map_, (int, np.integer)):
+            raise ValueError(f"a map is named like 'N7' (or by its resolution), got {map_!r}; "
+                             f"maps are {self.name}")
+        n = int(map_)
+        hits = [m for m, s in enumerate(self.specs) if s.n == n]
+        plain = [m for m in hits if self.specs[m].is_place and self.specs[m].v == 1]
+        if plain:
+            return plain[0]
+        if len(hits) == 1:
+            return hits[0]
+        if not hits:
+            raise ValueError(f"no map N{n} in {self.name}; maps are {self.name}")
+        raise ValueError(f"resolution {n} is ambiguous in {self.name}: name the map, e.g. "
+                         f"{self.specs[hits[0]].name!r}")
 
     def cells(self, x: float, y: float) -> np.ndarray:
-        """int64[M]: the cell of (x, y) in each map (compiled lookup)."""
-        out = np.empty(len(self.maps), dtype=np.int64)
+        """int64[M]: the place cell of (x, y) in each map's grid (compiled lookup)."""
+        out = np.empty(len(self.specs), dtype=np.int64)
         cells_of(float(x), float(y), self.ns, self.extent[0], self.extent[1], out)
         return out
 
     # -- learner names --------------------------------------------------------
     def valid_range(self) -> str:
-        labels = ", ".join(f"N{n}[0..{n - 1},0..{n - 1}]" for n in self.resolutions)
+        labels = ", ".join(f"{s.name}[0..{r - 1},0..{c - 1}]"
+                           for s, (r, c) in zip(self.specs, self._grids))
         return f"learner_0 .. learner_{self.num_learners - 1}, or a label {labels}"
 
     def _unknown(self, name) -> ValueError:
@@ -262,14 +289,22 @@ class MapSet:
                 raise self._unknown(learner)  # the name as given, not the bare number
             m = _LABEL_RE.match(learner)
             if m is not None:
-                n, row, col = (int(g) for g in m.groups())
-                if n in self._by_n and 0 <= row < n and 0 <= col < n:
-                    return int(self.offsets[self._by_n[n]]) + row * n + col
+                map_name, row, col = m.group(1), int(m.group(2)), int(m.group(3))
+                pos = self._by_name.get(map_name)
+                if pos is None:
+                    try:
+                        pos = self.map_index(map_name)
+                    except ValueError:
+                        pos = None
+                if pos is not None:
+                    rows, cols = self._grids[pos]
+                    if 0 <= row < rows and 0 <= col < cols:
+                        return int(self.offsets[pos]) + row * cols + col
             raise self._unknown(learner)
         raise self._unknown(learner)
 
     def locate(self, learner: LearnerName) -> tuple[int, int]:
-        """(map position m, cell k within that map) of a learner, any accepted name."""
+        """(map position m, target k within that map) of a learner, any accepted name."""
         i = self.learner_index(learner)
         m = int(np.searchsorted(self.offsets, i, side="right")) - 1
         return m, i - int(self.offsets[m])
@@ -281,11 +316,12 @@ class MapSet:
     def learner_label(self, learner: LearnerName) -> str:
         """``"N7[row,col]"`` (readable)."""
         m, k = self.locate(learner)
-        n = self.resolutions[m]
-        return f"N{n}[{k // n},{k % n}]"
+        cols = self._grids[m][1]
+        return f"{self.specs[m].name}[{k // cols},{k % cols}]"
 
     def learner_names(self) -> list[str]:
         return [f"learner_{i}" for i in range(self.num_learners)]
 
     def learner_labels(self) -> list[str]:
-        return [f"N{n}[{k // n},{k % n}]" for n in self.resolutions for k in range(n * n)]
+        return [f"{s.name}[{k // c},{k % c}]" for s, (r, c) in zip(self.specs, self._grids)
+                for k in range(r * c)]

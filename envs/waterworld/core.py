@@ -258,15 +258,18 @@ def write_observation(player, creeps, out):
 def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
     """One step of the API door, in a single compiled call.
 
-    ``out_info`` (float64[4]) receives the post-move player x, y (the transition's
-    s', read before any new deal), n_good, n_bad. With ``continuing`` the board is
-    dealt anew after a win or a dead board; otherwise it is left as it ended.
+    ``out_info`` (float64[6]) receives the post-move player x, y (the transition's
+    s', read before any new deal), n_good, n_bad, and the post-move vx, vy. With
+    ``continuing`` the board is dealt anew after a win or a dead board; otherwise it
+    is left as it ended.
     """
     reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
     out_info[0] = player[0]
     out_info[1] = player[1]
     out_info[2] = n_good
     out_info[3] = n_bad
+    out_info[4] = player[2]
+    out_info[5] = player[3]
     if continuing and status != PLAY_ON:
         deal_board(kp, player, creeps, rng)
     write_observation(player, creeps, out_obs)

@@ -17,6 +17,8 @@ from .params import GameParams
 from .render import BoardView, draw_board
 from .state import WaterWorldState
 
+_BODY_AFTER = [0, 1, 4, 5]  # env_step's out_info: post-move x, y, (n_good, n_bad,) vx, vy
+
 
 class Ending(str, enum.Enum):
     """What happens when no GOOD creep is left."""
@@ -68,8 +70,8 @@ class WaterWorldEnv(gym.Env):
     Info            ``captured_good``, ``captured_bad`` (this step), ``board_reset``
                     (the board was dealt anew after this step), ``transition``
                     (the body moved: False only on a board dealt without GOOD
-                    creeps), ``player_before_reset`` (float64[2], the post-move
-                    x, y: the learners' s' when the board was reset).
+                    creeps), ``player_before_reset`` (float64[4], the post-move
+                    x, y, vx, vy: the learners' s' when the board was reset).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window);
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
@@ -102,7 +104,7 @@ class WaterWorldEnv(gym.Env):
         self.observation_space = self._build_observation_space(params)
         self.state = WaterWorldState.empty(params)
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
-        self._info = np.zeros(4, dtype=np.float64)
+        self._info = np.zeros(6, dtype=np.float64)
         self._over = False
         self._view = BoardView(params.fps)
 
@@ -148,7 +150,7 @@ class WaterWorldEnv(gym.Env):
         self._over = terminated
         info = {"captured_good": g, "captured_bad": b, "board_reset": reset and self._continuing,
                 "transition": status != DEAD_BOARD,
-                "player_before_reset": self._info[:2].copy()}
+                "player_before_reset": self._info[_BODY_AFTER]}
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), float(reward), terminated, False, info

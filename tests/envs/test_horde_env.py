@@ -196,7 +196,7 @@ def test_learner_observations_rewards_and_infos():
         obs, rew, term, trunc, infos = env.step(actions)
         arb = infos[ARBITER]
         cells = ms.cells(*obs[ARBITER][:2])
-        next_cells = ms.cells(*arb["player_before_reset"])
+        next_cells = ms.cells(*arb["player_before_reset"][:2])
         for m, n in enumerate(env.resolutions):
             names = env.map_agents(n)
             values = [obs[a] for a in names]
@@ -264,7 +264,7 @@ def make_dead_board_env(ending="continuing"):
 
 def test_dead_board_pays_no_learner_and_is_no_transition():
     env, obs = make_dead_board_env()
-    before = obs[ARBITER][:2].copy()
+    before = obs[ARBITER][:4].copy()  # x, y, vx, vy
     obs, rew, term, trunc, infos = env.step({ARBITER: 2})
     arb = infos[ARBITER]
     assert arb["transition"] is False and arb["board_reset"] is True

@@ -11,7 +11,7 @@ from horde.learners import allocate_tables, learn_learners, table_offsets, updat
 
 
 def through_the_dicts(config, steps, seed, **env_kwargs):
-    env = WaterWorldHordeEnv(resolutions=config.resolutions, **env_kwargs)
+    env = WaterWorldHordeEnv(maps=config.name, velocity_max=config.velocity_max, **env_kwargs)
     policy = HordePolicy(env, config, seed=seed)
     return play(env, policy, steps, seed=seed), policy
 
@@ -30,6 +30,8 @@ def test_reward_trace_equals_the_fast_loop_5000_steps_588_agents():
     (AgentConfig(name="N3+N7+N23"), 1, 0),  # one creep: many board resets and dead boards
     (AgentConfig(name="N7", terminate=False, scale="one"), 8, 11),
     (AgentConfig(name="N5+N9", epsilon=0.2, gamma=0.5, alpha=0.3, scale="n"), 3, 12),
+    (AgentConfig(name="N3+N7v3+N23"), 1, 0),  # velocity maps across resets and dead boards
+    (AgentConfig(name="N7v3+N10v2", velocity_max=300.0, scale="n"), 8, 4),
 ])
 def test_reward_trace_equals_the_fast_loop_across_options(config, creeps, seed):
     trace, policy = through_the_dicts(config, 3000, seed=seed, num_creeps=creeps)
@@ -59,7 +61,8 @@ def test_cumulant_update_is_horde_update_map_bit_for_bit(terminate):
         s_t = [int(rng.integers(n * n)) for n in res]
         a = int(rng.integers(4))
         for m, n in enumerate(res):
-            update_map(q_ref, qoff[m], n * n, s_tm1[m], a, s_t[m], alpha, gamma, terminate, y)
+            update_map(q_ref, qoff[m], n * n, s_tm1[m], a, s_t[m], s_t[m], alpha, gamma, terminate,
+                           y)
         per_s_tm1 = np.concatenate([np.full(n * n, s) for n, s in zip(res, s_tm1)])
         per_s_t = np.concatenate([np.full(n * n, s) for n, s in zip(res, s_t)])
         c = (cell == per_s_t).astype(np.float32)  # the env's place-cell rewards
@@ -119,8 +122,9 @@ def test_demo_and_bench_smoke(capsys):
 def test_policy_kernels_are_keyed_to_the_horde_files_they_inline():
     from experiments import pettingzoo_policy
     from horde._jit import source_salt
+    from horde.maps import KERNEL_MODULES
 
-    salt = source_salt("horde.nres", "horde.learners", "horde.arbiter")
+    salt = source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter")
     for kernel in (pettingzoo_policy.horde_act,):
         assert salt in [c.cell_contents for c in kernel.py_func.__closure__ or ()]
 

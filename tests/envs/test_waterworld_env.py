@@ -81,7 +81,7 @@ def test_info_counts_and_continuing_board_reset():
     assert reward == 1.0 - 1.0 + 5.0 and not term and not trunc
     assert info["captured_good"] == 1 and info["captured_bad"] == 1
     assert info["transition"] is True
-    assert np.array_equal(info["player_before_reset"], [100.0, 100.0])
+    assert np.array_equal(info["player_before_reset"], [100.0, 100.0, 0.0, 0.0])  # x, y, vx, vy
     assert tuple(obs[:4]) == (125.0, 125.0, 0.0, 0.0)  # the fresh board
     assert env.get_state().resets == 1
 

@@ -8,10 +8,10 @@ from experiments.run import RunResult, run
 from horde.agents import AgentConfig, make_agent
 
 
-def _api_door(name, steps, seed):
-    env = WaterWorldEnv()
+def _api_door(name, steps, seed, **game):
+    env = WaterWorldEnv(**game)
     obs, _ = env.reset(seed=seed)
-    agent = make_agent(AgentConfig(name), env.params.extent, seed)
+    agent = make_agent(AgentConfig(name), env, seed)
     rewards = np.zeros(steps, dtype=np.int8)
     for t in range(steps):
         a = agent.act(obs)
@@ -22,11 +22,12 @@ def _api_door(name, steps, seed):
     return rewards, env, agent
 
 
-@pytest.mark.parametrize("name", ["N3+N7+N23", "brownian"])
-def test_fast_door_equals_api_door(name):
+@pytest.mark.parametrize("name,creeps", [("N3+N7+N23", 8), ("brownian", 8), ("N7v3", 8),
+                                         ("N3+N7v3+N23", 8), ("N7v3+N5", 1)])
+def test_fast_door_equals_api_door(name, creeps):
     steps, seed = 5000, 11
-    fast = run(GameParams(), AgentConfig(name), steps, seed, keep_agent=True)
-    rewards, env, agent = _api_door(name, steps, seed)
+    fast = run(GameParams(num_creeps=creeps), AgentConfig(name), steps, seed, keep_agent=True)
+    rewards, env, agent = _api_door(name, steps, seed, num_creeps=creeps)
     assert np.array_equal(fast.reward, rewards)
     assert (fast.good, fast.bad, fast.resets) == (env.state.good, env.state.bad, env.state.resets)
     assert fast.agent.steps == agent.steps

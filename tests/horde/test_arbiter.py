@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from horde.agents import NeoRLAgent
-from horde.arbiter import Scale, map_scales, q_total, select_action
+from horde.arbiter import Scale, map_scales, select_action
 
 
 @pytest.mark.parametrize("scale", ["area", "n", "one"])
@@ -17,8 +17,7 @@ def test_superposition_is_weighted_sum_of_single_learners(scale):
         eois = np.column_stack([rng.uniform(0, 250, 8), rng.uniform(0, 250, 8),
                                 rng.choice([1.0, -1.0], 8)])
         s = ms.cells(x, y)
-        out = np.zeros(4)
-        q_total(agent.q, agent.qoff, agent.ns, 226.0, 226.0, s, eois, agent.scales, out)
+        out = agent.q_tot((x, y), eois)  # the compiled q_total
         expect = np.zeros(4)
         for m, pcm in enumerate(ms.maps):
             factor = {"area": pcm.n**2, "n": pcm.n, "one": 1}[scale]
@@ -33,10 +32,8 @@ def test_superposition_is_weighted_sum_of_single_learners(scale):
 def test_two_creeps_in_one_cell_count_twice():
     agent = NeoRLAgent((3,), seed=0)
     agent.learner("N3[0,0]")[4] = [1, 2, 3, 4]
-    s = agent.mapset.cells(113.0, 113.0)  # centre cell 4
-    out = np.zeros(4)
     eois = np.array([[1.0, 1.0, 1.0], [2.0, 2.0, 1.0]])
-    q_total(agent.q, agent.qoff, agent.ns, 226.0, 226.0, s, eois, agent.scales, out)
+    out = agent.q_tot((113.0, 113.0), eois)  # centre cell 4
     assert out.tolist() == [18.0, 36.0, 54.0, 72.0]  # 2 creeps x scale 9 x Q
 
 

@@ -29,7 +29,7 @@ def test_round_trip_exact(trained, tmp_path):
     for learner in ("learner_0", "N7[3,4]", 57):
         np.testing.assert_array_equal(a.value_map(learner), trained.value_map(learner))
     meta = json.loads(str(np.load(p, allow_pickle=False)["metadata"]))
-    assert meta["format"] == "horde-checkpoint" and meta["maps"] == [3, 7]
+    assert meta["format"] == "horde-checkpoint" and meta["maps"] == ["N3", "N7"]
     assert meta["agent"]["gamma"] == 0.8 and meta["steps"] == 20_000
     assert {"package_version", "format_version"} <= set(meta)
 
@@ -45,11 +45,8 @@ def test_inspection_of_loaded_agent(trained, tmp_path):
     f = a.q_field([(100.0, 100.0, 1.0), (30.0, 200.0, -1.0)])
     assert f.shape == (7, 7, 4)
     # the field equals the arbiter's Q_tot at the cell centres
-    s = a.mapset.cells(3.5 * 226 / 7, 2.5 * 226 / 7)
-    from horde.arbiter import q_total
-    out = np.zeros(4)
-    q_total(a.q, a.qoff, a.ns, 226.0, 226.0, s, np.array([[100.0, 100.0, 1.0], [30.0, 200.0, -1.0]]),
-            a.scales, out)
+    out = a.q_tot((3.5 * 226 / 7, 2.5 * 226 / 7),
+                  np.array([[100.0, 100.0, 1.0], [30.0, 200.0, -1.0]]))
     np.testing.assert_array_equal(f[2, 3], out)
     with pytest.raises(ValueError, match="learner_0 .. learner_57"):
         a.value_map("N23[0,0]")

@@ -20,12 +20,15 @@ def test_source_salt_follows_file_content(tmp_path, monkeypatch):
 
 def test_kernels_are_keyed_to_their_dependencies():
     from experiments import run
-    from horde import arbiter, learners
+    from horde import arbiter, learners, maps
 
+    mods = maps.KERNEL_MODULES
+    assert {"horde.nres", "horde.velocity", "horde.place", "horde.maps"} <= set(mods)
     # the salt is a closure value of each factory-built kernel, so numba's cache key holds it
-    for kernel, deps in [(learners.learn_from_positions, ("horde.nres",)),
-                         (arbiter.act, ("horde.nres", "horde.learners")),
-                         (run.run_loop, ("horde.nres", "horde.learners", "horde.arbiter",
+    for kernel, deps in [(maps.observe_streams, mods[:-1]),
+                         (learners.learn_from_body, mods),
+                         (arbiter.act, (*mods, "horde.learners")),
+                         (run.run_loop, (*mods, "horde.learners", "horde.arbiter",
                                          "envs.waterworld.core", "envs.waterworld.params"))]:
         cells = [c.cell_contents for c in kernel.py_func.__closure__ or ()]
         assert source_salt(*deps) in cells

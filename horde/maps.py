@@ -1,0 +1,142 @@
+"""An agent's maps as compiled arrays, and the one dispatch from a map to its modality.
+
+The learners, the arbiter and every door work on maps of any modality through two
+compiled entry points, written once here:
+
+- :func:`observe_streams` — each map's streams of the step: ``st[m, j]`` the state of
+  stream j and ``kt[m, j]`` the target it is in (the learner whose cumulant is 1 when
+  the stream arrives there); ``nst[m]`` streams (1 for place cells);
+- :func:`observe_eois` — for the arbiter, each EoI i's state row ``es[m, i]`` and
+  target column ``ek[m, i]``: it reads ``Q[es, :, ek]`` of map m.
+
+Both dispatch on the map's kind to its modality's kernels (``horde.place`` for
+``N<n>``); a new modality adds its file, its ``register`` call and one branch in
+each of the two dispatchers below, and nothing in the loops that call them.
+
+Compiled map arrays (one row per map, built by :class:`MapArrays`):
+
+``mi: int64[M, 6]``  kind, n (resolution), V (velocity cells per axis), K (targets),
+                     S (states), qoff (where its table starts in the flat buffer)
+``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0)
+
+Streams buffers are ``int64[M, max streams]``; EoI buffers ``int64[M, C]``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from horde._jit import source_salt
+from horde.modality import MapSpec, as_specs
+from horde.place import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_K, MI_KIND, MI_N, MI_QOFF, MI_S,
+                         MI_V, PLACE, place_readout, place_streams)
+from horde.velocity import VELOCITY_MAX, check_velocity_max
+
+__all__ = ["MI_KIND", "MI_N", "MI_V", "MI_K", "MI_S", "MI_QOFF", "MF_EX", "MF_EY", "MF_VMAX",
+           "MF_AUX", "KERNEL_MODULES", "Board", "MapArrays", "observe_streams", "observe_eois"]
+
+KERNEL_MODULES = ("horde.nres", "horde.velocity", "horde.place", "horde.maps")
+"""The files whose compiled code the dispatchers inline: the cache key of every kernel
+that calls them (``horde._jit``). A new modality adds its module here."""
+
+
+@dataclass(frozen=True)
+class Board:
+    """What the modalities read of the board: the player's square and the velocity range.
+
+    extent: (ex, ey) = (W - 2r, H - 2r), the square the body's capture-box centre lives
+    in (``GameParams.extent``); velocity_max: pixels/s, the velocity grid's half-width.
+    """
+
+    extent: tuple[float, float] = (226.0, 226.0)
+    velocity_max: float = VELOCITY_MAX
+
+    def __post_init__(self):
+        object.__setattr__(self, "velocity_max", check_velocity_max(self.velocity_max))
+
+    @property
+    def ex(self) -> float:
+        return float(self.extent[0])
+
+    @property
+    def ey(self) -> float:
+        return float(self.extent[1])
+
+
+class MapArrays:
+    """The compiled description of an ordered set of maps (see the module docstring).
+
+    specs: the maps (a name, ints or MapSpecs); board: a :class:`Board`; num_eois: the
+    number of EoIs (creeps) per step, which sets the width of the buffers.
+    """
+
+    def __init__(self, specs, board: Board, num_eois: int = 8):
+        self.specs: tuple[MapSpec, ...] = as_specs(specs)
+        self.board = board
+        m = len(self.specs)
+        self.mi = np.zeros((m, 6), dtype=np.int64)
+        self.mf = np.zeros((m, 4), dtype=np.float64)
+        self.qoff = np.zeros(m + 1, dtype=np.int64)
+        for i, s in enumerate(self.specs):
+            self.qoff[i + 1] = self.qoff[i] + s.table_floats
+            self.mi[i] = (s.modality.kind, s.n, s.v, s.num_targets, s.num_states, self.qoff[i])
+            self.mf[i] = s.modality.kernel_params(s, board)
+        self.num_eois = int(num_eois)
+        self.max_streams = max(s.modality.streams(self.num_eois) for s in self.specs)
+        self.max_targets = max(s.num_targets for s in self.specs)
+
+    @property
+    def total_floats(self) -> int:
+        return int(self.qoff[-1])
+
+    def stream_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fresh (st, kt, nst): int64[M, max streams] twice and int64[M]."""
+        m = len(self.specs)
+        return (np.zeros((m, self.max_streams), dtype=np.int64),
+                np.zeros((m, self.max_streams), dtype=np.int64), np.zeros(m, dtype=np.int64))
+
+    def eoi_buffers(self, num_eois: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh (es, ek): int64[M, C]."""
+        c = self.num_eois if num_eois is None else int(num_eois)
+        m = len(self.specs)
+        return np.zeros((m, c), dtype=np.int64), np.zeros((m, c), dtype=np.int64)
+
+
+def _build(salt):
+    @njit(cache=True, inline="always")
+    def map_streams(mi, mf, m, body, eois, st, kt):
+        """Map m's streams into st[m], kt[m]; returns how many. body: float64[>= 4]."""
+        salt  # cache key (horde._jit)
+        kind = mi[m, MI_KIND]
+        if kind == PLACE:
+            return place_streams(mi, mf, m, body, st, kt)
+        return 0
+
+    @njit(cache=True, inline="always")
+    def observe_streams(mi, mf, body, eois, st, kt, nst):
+        """Every map's streams: ``nst[m]`` of them in ``st[m, :]`` (states), ``kt[m, :]`` (targets).
+
+        body: float64[>= 4] (x, y, vx, vy); eois: float64[C, >= 3] rows (x, y, w).
+        """
+        salt  # cache key (horde._jit)
+        for m in range(mi.shape[0]):
+            nst[m] = map_streams(mi, mf, m, body, eois, st, kt)
+
+    @njit(cache=True, inline="always")
+    def observe_eois(mi, mf, eois, st, es, ek):
+        """For the arbiter: EoI i reads ``Q[es[m, i], :, ek[m, i]]`` of map m.
+
+        st: the streams just observed at the same instant (observe_streams).
+        """
+        salt  # cache key (horde._jit)
+        for m in range(mi.shape[0]):
+            kind = mi[m, MI_KIND]
+            if kind == PLACE:
+                place_readout(mi, mf, m, eois, st, es, ek)
+
+    return observe_streams, observe_eois
+
+
+observe_streams, observe_eois = _build(source_salt(*KERNEL_MODULES[:-1]))

@@ -1,0 +1,252 @@
+"""NRES modalities: what a map is, how maps are named, and the registry of kinds.
+
+A map is (modality, resolution), optionally joined with the body's velocity cell
+(docs/method.md, "Modalities"). Every map of every modality has the same three
+parts, and nothing else in horde depends on which modality it is:
+
+- its **state** ``s``, read from the body (and, for some modalities, from each
+  element of interest): one or more *streams* of transitions per step;
+- its **targets** ``k`` (one learner each) and, per stream, the target entered
+  (the learner whose cumulant is 1);
+- for the arbiter, per element of interest (EoI) ``i``: the state row and the
+  target column it reads, ``Q[s_i, :, k_i]``.
+
+So the table of every map is ``Q[s, a, k]`` (``num_states x 4 x num_targets``),
+the learning rule (``horde.learners``), the superposition (``horde.arbiter``) and
+the doors take what the modality computes. A modality is one subclass of
+:class:`Modality` in its own file (``horde.place`` for place cells ``N<n>``),
+registered with :func:`register`; its compiled observation kernel is dispatched
+by ``horde.maps``. The velocity suffix ``v<V>`` (``horde.velocity``) is a
+modifier any modality takes: it multiplies the states by V² and changes nothing
+else.
+
+Names: ``N7`` (place cells), ``N7v3`` (place x velocity), maps joined by ``+``
+(``N3+N7v3+N23``), each map at most once. This module is pure Python (no numba),
+so the CLI can check names without compiling anything.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+_MAP_RE = re.compile(r"^([A-Za-z]+)(\d*)(?:(v)(\d*))?$")
+
+
+class Modality:
+    """One kind of NRES map. Subclasses set the class attributes and may refine the methods.
+
+    prefix: the letter(s) of its map names (``"N"``); kind: the integer code the
+    compiled kernels dispatch on (``horde.maps``); title: a few words for docs and
+    errors. ``streams(num_eois)`` is the number of transitions a map makes per body
+    transition (1 for place cells: the body's own).
+    """
+
+    prefix: str = ""
+    kind: int = -1
+    title: str = ""
+    example: str = ""
+
+    def check_resolution(self, n: int, name: str) -> None:
+        """Raise ValueError if ``n`` is not a resolution this modality allows."""
+        if n < 1:
+            raise ValueError(f"bad map name {name!r}: resolution must be >= 1")
+
+    def num_targets(self, n: int) -> int:
+        """Learners (targets) of a map of resolution n."""
+        return n * n
+
+    def num_base_states(self, n: int) -> int:
+        """States before the velocity suffix."""
+        return n * n
+
+    def streams(self, num_eois: int) -> int:
+        """Transitions per body transition (one per stream)."""
+        return 1
+
+    def target_grid(self, n: int) -> tuple[int, int]:
+        """(rows, cols) of the targets' grid, for labels ``X7[row,col]`` and value maps."""
+        return n, n
+
+    def base_grid(self, n: int) -> tuple[int, int]:
+        """(rows, cols) of the base states' grid (before the velocity suffix)."""
+        return n, n
+
+    def scale_resolution(self, n: int) -> int:
+        """The N that scale_N is computed from (``horde.arbiter.Scale``)."""
+        return n
+
+
+_REGISTRY: dict[str, Modality] = {}
+
+
+def register(modality: Modality) -> Modality:
+    """Add a modality to the registry (by its prefix); returns it (usable as a decorator on instances)."""
+    if not modality.prefix or not modality.prefix.isalpha() or modality.prefix == "v":
+        raise ValueError(f"modality prefix must be letters other than 'v', got {modality.prefix!r}")
+    old = _REGISTRY.get(modality.prefix)
+    if old is not None and type(old) is not type(modality):
+        raise ValueError(f"modality prefix {modality.prefix!r} is taken by {type(old).__name__}")
+    _REGISTRY[modality.prefix] = modality
+    return modality
+
+
+def modalities() -> dict[str, Modality]:
+    """The registered modalities by prefix (place cells ``N`` always)."""
+    _load_builtin()
+    return dict(_REGISTRY)
+
+
+def _load_builtin() -> None:
+    # The built-in modalities register themselves on import; importing them here (not at
+    # module level) keeps this module free of numba for the CLI's name checks.
+    if "N" not in _REGISTRY:
+        import horde.place  # noqa: F401
+
+
+def _grammar() -> str:
+    mods = modalities()
+    kinds = ", ".join(f"'{p}<n>' ({m.title}, e.g. '{m.example}')" for p, m in sorted(mods.items()))
+    return (f"a map is {kinds}, optionally with a velocity suffix 'v<V>' (V >= 1, e.g. 'N7v3'); "
+            "maps are joined by '+', each at most once (e.g. 'N3+N7v3+N23')")
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """One map: its modality's prefix, resolution n and velocity cells per axis V (1: none).
+
+    ``v_given`` records whether the name carried a suffix, so ``N7v1`` keeps its name
+    (it is ``N7`` in every number: one velocity cell).
+    """
+
+    prefix: str
+    n: int
+    v: int = 1
+    v_given: bool = False
+
+    def __post_init__(self):
+        mod = modalities().get(self.prefix)
+        if mod is None:
+            raise ValueError(f"unknown modality {self.prefix!r}: {_grammar()}")
+        for field, value in (("n", self.n), ("v", self.v)):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"MapSpec.{field} must be an int, got {value!r}")
+        mod.check_resolution(self.n, self.name)
+        if self.v < 1:
+            raise ValueError(f"bad map name {self.name!r}: velocity cells per axis must be >= 1")
+        if self.v > 1 and not self.v_given:
+            object.__setattr__(self, "v_given", True)
+
+    @property
+    def modality(self) -> Modality:
+        return modalities()[self.prefix]
+
+    @property
+    def name(self) -> str:
+        return f"{self.prefix}{self.n}" + (f"v{self.v}" if self.v_given else "")
+
+    @property
+    def key(self) -> tuple[str, int, int]:
+        """What makes two maps the same map (``N7`` and ``N7v1`` are)."""
+        return self.prefix, self.n, self.v
+
+    @property
+    def num_targets(self) -> int:
+        return self.modality.num_targets(self.n)
+
+    @property
+    def num_states(self) -> int:
+        return self.modality.num_base_states(self.n) * self.v * self.v
+
+    @property
+    def table_floats(self) -> int:
+        """Floats of its table ``Q[s, a, k]``: num_states x 4 x num_targets."""
+        return self.num_states * 4 * self.num_targets
+
+    @property
+    def is_place(self) -> bool:
+        return self.prefix == "N"
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def parse_map(name: str) -> MapSpec:
+    """``"N7"`` -> MapSpec('N', 7); ``"N7v3"`` -> MapSpec('N', 7, 3). ValueError says what is allowed."""
+    if not isinstance(name, str):
+        raise ValueError(f"map name must be a string like 'N7', got {name!r}")
+    text = name.strip()
+    m = _MAP_RE.match(text)
+    if m is None:
+        raise ValueError(f"bad map name {name!r}: {_grammar()}")
+    prefix, digits, vmark, vdigits = m.groups()
+    if prefix not in modalities():
+        raise ValueError(f"bad map name {name!r}: unknown modality {prefix!r}; {_grammar()}")
+    if not digits:
+        raise ValueError(f"bad map name {name!r}: the resolution is missing after {prefix!r}; "
+                         f"{_grammar()}")
+    if vmark and not vdigits:
+        raise ValueError(f"bad map name {name!r}: the velocity suffix 'v' needs a number of "
+                         "cells per axis V >= 1, e.g. 'N7v3'")
+    n = int(digits)
+    v = int(vdigits) if vmark else 1
+    if vmark and v < 1:
+        raise ValueError(f"bad map name {name!r}: velocity cells per axis must be >= 1 "
+                         "(v1 is the map without velocity)")
+    return MapSpec(prefix, n, v, v_given=bool(vmark))
+
+
+def parse_maps(name: str) -> tuple[MapSpec, ...]:
+    """``"N3+N7v3+N23"`` -> its MapSpecs, in order. Refuses empty parts and a map listed twice."""
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"bad agent/map-set name {name!r}: expected e.g. 'N7' or 'N3+N7+N23'")
+    specs = []
+    for part in name.strip().split("+"):
+        if not part.strip():
+            raise ValueError(f"bad map-set name {name!r}: empty part between '+'")
+        specs.append(parse_map(part))
+    seen: dict[tuple, str] = {}
+    for s in specs:
+        if s.key in seen:
+            same = "" if seen[s.key] == s.name else f" (as {seen[s.key]!r})"
+            raise ValueError(f"bad map-set name {name!r}: map {s.name} listed twice{same}")
+        seen[s.key] = s.name
+    return tuple(specs)
+
+
+def as_specs(maps) -> tuple[MapSpec, ...]:
+    """Maps given as a name (``"N3+N7v3"``), one int / a sequence of ints (place maps) or MapSpecs."""
+    if isinstance(maps, str):
+        return parse_maps(maps)
+    if isinstance(maps, MapSpec):
+        return (maps,)
+    if isinstance(maps, int) and not isinstance(maps, bool):
+        maps = (maps,)
+    try:
+        items = tuple(maps)
+    except TypeError:
+        raise ValueError(f"maps must be a name like 'N3+N7v3', ints or MapSpecs, got {maps!r}") from None
+    if not items:
+        raise ValueError("maps must hold at least one map, got an empty sequence")
+    specs = []
+    for item in items:
+        if isinstance(item, MapSpec):
+            specs.append(item)
+        elif isinstance(item, str):
+            specs.extend(parse_maps(item))
+        else:
+            try:
+                import numpy as np
+                ok = not isinstance(item, (bool, np.bool_)) and isinstance(item, (int, np.integer))
+            except ImportError:  # pragma: no cover
+                ok = isinstance(item, int) and not isinstance(item, bool)
+            if not ok:
+                raise ValueError(f"resolution must be an int >= 1, got {item!r}")
+            if int(item) < 1:
+                raise ValueError(f"resolution must be an int >= 1, got {item!r}")
+            specs.append(MapSpec("N", int(item)))
+    return parse_maps("+".join(s.name for s in specs)) if len(specs) > 1 else tuple(specs)
+
+
+def maps_name(specs) -> str:
+    """The canonical agent name of a tuple of MapSpecs: ``"N3+N7v3+N23"``."""
+    return "+".join(s.name for s in specs)
