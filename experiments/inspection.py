@@ -92,19 +92,59 @@ def _agent(agent_or_path):
     return agent_or_path
 
 
-def _map_n(agent, map_) -> int:
-    """Resolution of a map named 7, "7" or "N7" that the agent holds."""
-    from horde.nres import parse_map_name
-
+def _map_spec(agent, map_):
+    """(position, MapSpec) of a map the agent holds, named 7, "7", "N7" or "N7v3"."""
     if isinstance(map_, str):
-        s = map_.strip()
-        n = int(s) if s.isdigit() else parse_map_name(s)
+        t = map_.strip()
+        key = int(t) if t.isdigit() else t
     elif isinstance(map_, (int, np.integer)) and not isinstance(map_, bool):
-        n = int(map_)
+        key = int(map_)
     else:
-        raise ValueError(f"map must be N<k> or k, got {map_!r}")
-    agent.mapset.map_index(n)  # raises "no map N5 in N3+N7; maps are N3+N7"
-    return n
+        raise ValueError(f"map must be N<k>, N<k>v<V> or k, got {map_!r}; maps are {agent.name}")
+    m = agent.mapset.map_index(key)  # raises "no map N5 in N3+N7; maps are N3+N7"
+    return m, agent.specs[m]
+
+
+def _map_n(agent, map_) -> int:
+    """Resolution of a map named 7, "7", "N7" or "N7v3" that the agent holds."""
+    return _map_spec(agent, map_)[1].n
+
+
+def parse_velocity(text) -> tuple[float, float]:
+    """``"VX,VY"`` (pixels/s) -> (vx, vy): the body's velocity at which velocity maps are read."""
+    if isinstance(text, (tuple, list)) and len(text) == 2:
+        parts = list(text)
+    else:
+        parts = [p.strip() for p in str(text).split(",")]
+    try:
+        vx, vy = (float(p) for p in parts)
+    except (TypeError, ValueError):
+        raise ValueError(f"bad --velocity {text!r}: expected VX,VY in pixels/s, e.g. 200,-100"
+                         ) from None
+    if not (math.isfinite(vx) and math.isfinite(vy)):
+        raise ValueError(f"bad --velocity {text!r}: VX and VY must be finite")
+    return vx, vy
+
+
+def velocity_cell_range(agent, spec, vcell: tuple[int, int]) -> str:
+    """The velocities (pixels/s) a velocity cell [vrow, vcol] of a map holds, as text."""
+    vmax, v = agent.velocity_max, spec.v
+    edges = np.linspace(-vmax, vmax, v + 1)
+
+    def span(i):
+        lo = "-inf" if i == 0 else f"{edges[i]:g}"
+        hi = "+inf" if i == v - 1 else f"{edges[i + 1]:g}"
+        return f"[{lo}, {hi})"
+    return f"vx {span(vcell[1])}, vy {span(vcell[0])}"
+
+
+def _velocity_index(agent, spec, velocity) -> tuple[int, int]:
+    """(vrow, vcol) of the velocity cell holding ``velocity`` in map ``spec``."""
+    from horde.velocity import velocity_axis
+
+    vx, vy = velocity
+    return (int(velocity_axis(vy, agent.velocity_max, spec.v)),
+            int(velocity_axis(vx, agent.velocity_max, spec.v)))
 
 
 def _decisive(q: np.ndarray) -> np.ndarray:
@@ -133,6 +173,9 @@ class LearnerView:
     """bool[N, N]: False where all four thrusts are worth the same (no arrow drawn)."""
     extent: tuple[float, float]
     """(ex, ey): the square the map tiles, in pixels."""
+    velocity: int = 1
+    """V: velocity cells per axis of the learner's map (1: none). With V > 1 the arrays are
+    ``[vrow, vcol, row, col]``: one N x N value map per velocity cell (a V x V mosaic)."""
 
 
 def learner_value(agent, learner) -> LearnerView:
@@ -140,12 +183,14 @@ def learner_value(agent, learner) -> LearnerView:
     agent = _agent(agent)
     ms = agent.mapset
     m, k = ms.locate(learner)
-    n = ms.resolutions[m]
-    q = np.asarray(agent.learner(learner))  # float32[N², 4]
+    spec = agent.specs[m]
+    n = spec.n
+    q = np.asarray(agent.learner(learner))  # float32[S, 4]
+    value = agent.value_map(learner)
     return LearnerView(name=ms.learner_name(learner), label=ms.learner_label(learner), n=n,
-                       target=divmod(k, n), value=agent.value_map(learner),
-                       greedy=agent.policy_map(learner),
-                       decisive=_decisive(q).reshape(n, n), extent=tuple(agent.extent))
+                       target=divmod(k, n), value=value, greedy=agent.policy_map(learner),
+                       decisive=agent._grid_order(_decisive(q), m), extent=tuple(agent.extent),
+                       velocity=spec.v)
 
 
 def _cell_centres(n: int, extent) -> tuple[np.ndarray, np.ndarray]:
@@ -190,6 +235,8 @@ def plot_learner(agent, learner, *, arrows: bool = True, cmap: str = "viridis", 
 
     agent = _agent(agent)
     view = learner_value(agent, learner)
+    if view.velocity > 1:
+        return _plot_velocity_learner(agent, view, arrows=arrows, cmap=cmap)
     plt = pyplot()
     if ax is None:
         fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=DPI, layout="constrained")
@@ -212,12 +259,53 @@ def plot_learner(agent, learner, *, arrows: bool = True, cmap: str = "viridis", 
     return fig
 
 
+def _plot_velocity_learner(agent, view, *, arrows: bool, cmap: str):
+    """A velocity learner: V x V panels (velocity cells, vy down, vx across) of N x N maps."""
+    from matplotlib.patches import Rectangle
+
+    plt = pyplot()
+    v, n = view.velocity, view.n
+    size = min(3.0, 10.0 / v)
+    fig, axes = plt.subplots(v, v, figsize=(size * v + 1.2, size * v + 0.6), dpi=DPI,
+                             squeeze=False, layout="constrained", sharex=True, sharey=True)
+    ex, ey = view.extent
+    top = float(view.value.max()) if view.value.max() > 0 else 1.0
+    spec = agent.spec(view.label.split("[")[0])
+    for vr in range(v):
+        for vc in range(v):
+            ax = axes[vr, vc]
+            im = ax.imshow(view.value[vr, vc], extent=(0, ex, ey, 0), origin="upper", cmap=cmap,
+                           vmin=0.0, vmax=top, interpolation="nearest")
+            if arrows:
+                _arrows(ax, n, view.extent, view.greedy[vr, vc], view.decisive[vr, vc])
+            r, c = view.target
+            ax.add_patch(Rectangle((c * ex / n, r * ey / n), ex / n, ey / n, fill=False,
+                                   edgecolor="red", linewidth=1.5))
+            ax.set_xlim(0, ex)
+            ax.set_ylim(ey, 0)
+            ax.set_aspect("equal")
+            ax.set_title(velocity_cell_range(agent, spec, (vr, vc)), fontsize=7)
+            ax.tick_params(labelsize=6)
+    fig.colorbar(im, ax=axes, shrink=0.8, label="V(s)")
+    fig.suptitle(f"{view.name} = {view.label}: V(s) = max_a Q(s, a) per velocity cell "
+                 f"(velocity_max {agent.velocity_max:g} px/s)\n{agent.name}, "
+                 f"{agent.steps:,} steps learnt", fontsize=10)
+    return fig
+
+
 # --------------------------------------------------------------------------- one map
-def map_values(agent, map_) -> np.ndarray:
-    """float32[N, N, N, N]: ``V[tr, tc, r, c]`` = value of the learner of cell [tr, tc] at cell [r, c]."""
+def map_values(agent, map_, velocity=(0.0, 0.0)) -> np.ndarray:
+    """float32[N, N, N, N]: ``V[tr, tc, r, c]`` = value of the learner of cell [tr, tc] at cell [r, c].
+
+    For a map with a velocity suffix, at the velocity cell that holds ``velocity`` (pixels/s).
+    """
     agent = _agent(agent)
-    n = _map_n(agent, map_)
-    t = agent.table(n)  # Q[s, a, k]
+    m, spec = _map_spec(agent, map_)
+    n = spec.n
+    t = agent.table(spec.name)  # Q[s, a, k]
+    if spec.v > 1:
+        vr, vc = _velocity_index(agent, spec, velocity)
+        t = t.reshape(n * n, spec.v * spec.v, 4, n * n)[:, vr * spec.v + vc]
     return t.max(axis=1).T.reshape(n, n, n, n)  # [k, s] -> [tr, tc, r, c]
 
 
@@ -234,7 +322,8 @@ def mosaic(values: np.ndarray, gap: int = 1) -> np.ndarray:
     return big.reshape(n * p, n * p)[:side, :side]
 
 
-def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0, power: float = 1.0):
+def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0, power: float = 1.0,
+             velocity=(0.0, 0.0)):
     """All learners of one map as N x N small multiples with a shared colour scale.
 
     Panel [r, c] is the value map V_k of the learner whose target is cell [r, c]
@@ -249,8 +338,9 @@ def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0, power:
     from matplotlib.patches import Rectangle
 
     agent = _agent(agent)
-    n = _map_n(agent, map_)
-    vals = map_values(agent, n)
+    _, spec = _map_spec(agent, map_)
+    n = spec.n
+    vals = map_values(agent, spec.name, velocity)
     img = mosaic(vals, gap=1)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(size_in + 1.2, size_in), dpi=DPI, layout="constrained")
@@ -272,9 +362,11 @@ def plot_map(agent, map_, *, cmap: str = "viridis", size_in: float = 7.0, power:
     ax.tick_params(length=0, labelsize=8)
     ax.set_xlabel("target column (panel)")
     ax.set_ylabel("target row (panel)")
-    ax.set_title(f"N{n}: the {n * n} learners' V_k(s) = max_a Q_k(s, a), shared colour scale\n"
-                 f"panel = target cell (outlined red); {agent.name}, {agent.steps:,} steps",
-                 fontsize=10)
+    at = (f" at {velocity_cell_range(agent, spec, _velocity_index(agent, spec, velocity))}"
+          if spec.v > 1 else "")
+    ax.set_title(f"{spec.name}: the {n * n} learners' V_k(s) = max_a Q_k(s, a){at}, shared "
+                 f"colour scale\npanel = target cell (outlined red); {agent.name}, "
+                 f"{agent.steps:,} steps", fontsize=10)
     fig.colorbar(im, ax=ax, shrink=0.85, label="V_k(s)")
     return fig
 
@@ -331,15 +423,17 @@ class Field:
     eois: np.ndarray
     """float64[C, 3]: rows (x, y, w)."""
     per_map: dict
-    """N -> float64[N, N, 4]: ``scale_N · Σ_i w_i Q_N[s, a, cell_N(EoI_i)]`` over that map's cells."""
+    """map name (``"N7"``) -> float64[N, N, 4]: ``scale_N · Σ_i w_i Q_N[s, a, k_i]`` over that map's cells."""
     combined: np.ndarray
     """float64[R, R, 4]: Q_tot = Σ_maps of the above, at the centres of an R x R grid."""
     resolution: int
     """R (default: the finest map, where Q_tot is exactly ``agent.q_field``)."""
     extent: tuple[float, float]
+    velocity: tuple[float, float] = (0.0, 0.0)
+    """The body's (vx, vy) at which maps with a velocity suffix were read."""
 
 
-def superposed_field(agent, eois, resolution: int | None = None) -> Field:
+def superposed_field(agent, eois, resolution: int | None = None, velocity=(0.0, 0.0)) -> Field:
     """Q_tot for EoIs ``eois`` (rows (x, y, w), or strings "X,Y,W"), per map and combined.
 
     The per-map arrays are the maps' scaled contributions, so their sum, sampled
@@ -349,12 +443,15 @@ def superposed_field(agent, eois, resolution: int | None = None) -> Field:
     e = _eoi_array(eois, agent.extent)
     # Each map's scaled contribution on its own cells, and their sum on an R x R grid:
     # both from the arbiter's compiled superposition (agent.q_field), never re-derived here.
-    per_map = {n: agent.q_field(e, resolution=n, maps=[n]) for n in agent.resolutions}
+    velocity = parse_velocity(velocity)
+    per_map = {sp.name: agent.q_field(e, resolution=sp.n, maps=[sp.name], velocity=velocity)
+               for sp in agent.specs}
     r = int(resolution) if resolution is not None else max(agent.resolutions)
     if r < 1:
         raise ValueError(f"resolution must be >= 1, got {resolution!r}")
-    combined = agent.q_field(e, resolution=r)
-    return Field(eois=e, per_map=per_map, combined=combined, resolution=r, extent=tuple(agent.extent))
+    combined = agent.q_field(e, resolution=r, velocity=velocity)
+    return Field(eois=e, per_map=per_map, combined=combined, resolution=r,
+                 extent=tuple(agent.extent), velocity=velocity)
 
 
 def _field_panel(ax, q, extent, eois, title, cmap="RdBu_r"):
@@ -375,7 +472,8 @@ def _field_panel(ax, q, extent, eois, title, cmap="RdBu_r"):
     return im
 
 
-def plot_field(agent, eois, *, resolution: int | None = None, per_map: bool = True):
+def plot_field(agent, eois, *, resolution: int | None = None, per_map: bool = True,
+               velocity=(0.0, 0.0)):
     """The arbiter's potential field: colour = max_a Q_tot, arrows = argmax_a Q_tot.
 
     One panel per map (its scaled contribution) and one for the combined field
@@ -383,12 +481,12 @@ def plot_field(agent, eois, *, resolution: int | None = None, per_map: bool = Tr
     brown BAD.  Returns the Figure (4.6 x 4.4 in per panel at DPI).
     """
     agent = _agent(agent)
-    f = superposed_field(agent, eois, resolution)
+    f = superposed_field(agent, eois, resolution, velocity)
     panels = []
     if per_map and len(f.per_map) > 1:
         scale = agent.config.scale
-        panels += [(q, f"N{n}: {agent.scales[i]:g} · Q_tot^N{n}  (scale={scale})")
-                   for i, (n, q) in enumerate(f.per_map.items())]
+        panels += [(q, f"{name}: {agent.scales[i]:g} · Q_tot^{name}  (scale={scale})")
+                   for i, (name, q) in enumerate(f.per_map.items())]
     panels.append((f.combined, f"combined Q_tot of {agent.name}\n(sampled on {f.resolution} x "
                                f"{f.resolution} cell centres)"))
     plt = pyplot()
@@ -400,7 +498,10 @@ def plot_field(agent, eois, *, resolution: int | None = None, per_map: bool = Tr
         if i:
             ax.set_ylabel("")
     desc = ", ".join(f"({x:g}, {y:g}, {w:+g})" for x, y, w in f.eois)
-    fig.suptitle(f"superposed field for EoIs {desc}; {agent.steps:,} steps learnt", fontsize=10)
+    at = (f"; body velocity ({f.velocity[0]:g}, {f.velocity[1]:g}) px/s"
+          if any(sp.v > 1 for sp in agent.specs) else "")
+    fig.suptitle(f"superposed field for EoIs {desc}{at}; {agent.steps:,} steps learnt",
+                 fontsize=10)
     return fig
 
 
@@ -514,6 +615,9 @@ def inspect_command(args) -> Path:
         raise ValueError("choose what to draw: --learner NAME, --map N, --field --eoi X,Y,W ..., "
                          "or --curve (for OUT/<agent>/run_<i>.npz)")
     mode = modes[0]
+    velocity = parse_velocity(args.velocity) if getattr(args, "velocity", None) else (0.0, 0.0)
+    if getattr(args, "velocity", None) and mode not in ("map", "field"):
+        raise ValueError("--velocity goes with --field or --map (maps with a velocity suffix)")
     if mode == "curve":
         fig = plot_learning_curve(path, args.window)
         what = f"curve_w{args.window}" if args.window else "curve"
@@ -525,15 +629,19 @@ def inspect_command(args) -> Path:
             fig = plot_learner(agent, args.learner)
             what = f"{name}_{re.sub(r'[^0-9A-Za-z]+', '-', label).strip('-')}"
         elif mode == "map":
-            n = _map_n(agent, args.map)
-            fig = plot_map(agent, n, power=args.power)
-            what = f"map_N{n}" + (f"_power{args.power:g}" if args.power != 1 else "")
+            _, spec = _map_spec(agent, args.map)
+            fig = plot_map(agent, spec.name, power=args.power, velocity=velocity)
+            what = f"map_{spec.name}" + (f"_power{args.power:g}" if args.power != 1 else "")
+            if spec.v > 1:
+                what += f"_v{velocity[0]:g},{velocity[1]:g}"
         else:
             if not args.eoi:
                 raise ValueError("--field needs at least one --eoi X,Y,W (W = +1 GOOD, -1 BAD)")
             e = _eoi_array(args.eoi, agent.extent)
-            fig = plot_field(agent, e, resolution=args.resolution)
+            fig = plot_field(agent, e, resolution=args.resolution, velocity=velocity)
             what = _field_name(e)
+            if any(sp.v > 1 for sp in agent.specs):
+                what += f"_v{velocity[0]:g},{velocity[1]:g}"
     out = Path(args.out) if args.out else _default_out(path, what)
     save_figure(fig, out)
     print(out)
@@ -556,8 +664,9 @@ def register(sub) -> None:
     p.add_argument("path", metavar="CHECKPOINT",
                    help="an agent checkpoint (.npz from horde.checkpoint / horde run "
                         "--checkpoint), or OUT/<agent>/run_<i>.npz with --curve")
-    p.add_argument("--learner", default=None, help="learner_<i> or N<k>[row,col]")
-    p.add_argument("--map", default=None, help="a map of the agent: 7 or N7")
+    p.add_argument("--learner", default=None,
+                   help="learner_<i> or N<k>[row,col] (N<k>v<V>[row,col]: a V x V mosaic)")
+    p.add_argument("--map", default=None, help="a map of the agent: 7, N7 or N7v3")
     p.add_argument("--power", type=float, default=1.0,
                    help="with --map: colour scale exponent (e.g. 0.5 brings out small values)")
     p.add_argument("--field", action="store_true", help="the arbiter's superposed field")
@@ -567,6 +676,10 @@ def register(sub) -> None:
     p.add_argument("--resolution", type=int, default=None,
                    help="with --field: sample the combined field on an R x R grid (default: the "
                         "finest map)")
+    p.add_argument("--velocity", default=None, metavar="VX,VY",
+                   help="with --field or --map: the body's velocity (pixels/s) at which maps "
+                        "with a velocity suffix (N7v3) are read (default 0,0; a negative VX is "
+                        "written --velocity=-50,25)")
     p.add_argument("--curve", action="store_true", help="learning curve of a results file")
     p.add_argument("--window", type=int, default=None,
                    help="with --curve: moving-average window in steps (default steps / 30)")

@@ -23,15 +23,14 @@ def _make(agent: str, seed, render_mode=None, grid=None, max_cycles=None):
     import envs  # noqa: F401  (registers the env)
     import pettingzoo
     from horde.agents import AgentConfig
-    from horde.nres import parse_resolutions
 
     from experiments.pettingzoo_policy import HordePolicy
 
     config = AgentConfig(name=agent)
     if config.is_brownian:
         raise ValueError("the PettingZoo horde needs maps: an agent such as N7 or N3+N7+N23")
-    env = pettingzoo.make("parallel", "horde/waterworld_horde-v0",
-                          resolutions=parse_resolutions(config.name), render_mode=render_mode,
+    env = pettingzoo.make("parallel", "horde/waterworld_horde-v0", maps=config.name,
+                          velocity_max=config.velocity_max, render_mode=render_mode,
                           render_grid=grid, max_cycles=max_cycles)
     return env, HordePolicy(env, config, seed=seed)
 
@@ -72,7 +71,7 @@ def demo(agent: str = "N3+N7+N23", steps: int = 5_000, seed: int = 0,
     out = {"agent": policy.config.name, "agents": len(env.possible_agents), "steps": steps,
            "seed": seed, "reward": float(trace.sum()), "good": good, "bad": bad,
            "resets": resets, "seconds": seconds, "steps_per_s": steps / seconds,
-           "learner_rewards": {f"N{n}": int(paid[m]) for m, n in enumerate(env.resolutions)}}
+           "learner_rewards": {sp.name: int(paid[m]) for m, sp in enumerate(env.specs)}}
     if check:
         from envs.waterworld import GameParams
 

@@ -381,3 +381,87 @@ def test_bad_actions_and_calls_are_refused():
         WaterWorldHordeEnv(max_cycles=0)
     with pytest.raises(ValueError, match="ending"):
         WaterWorldHordeEnv(ending="sometimes")
+
+
+@pytest.mark.parametrize("bad", ["1", True, 2.7, np.float64(1.0), np.bool_(True), "x"])
+def test_learner_actions_follow_one_rule_on_both_paths(bad):
+    """The same value is refused whether every learner answers (one pass) or one alone."""
+    env = WaterWorldHordeEnv(resolutions=(3, 7))
+    env.reset(seed=0)
+    every = dict.fromkeys(env.agents, 0)
+    every["learner_7"] = bad
+    with pytest.raises(ValueError, match="learner_7.*integer"):
+        env.step(every)
+    with pytest.raises(ValueError, match="learner_7.*integer"):
+        env.step({ARBITER: 0, "learner_7": bad})
+    assert env.cycles == 0
+    for good in (np.int64(1), np.uint8(3), np.array(2), 0):
+        every["learner_7"] = good
+        env.step(every)
+        assert env.learner_actions[7] == int(good)
+        env.step({ARBITER: 0, "learner_7": good})
+        assert env.learner_actions[7] == int(good)
+
+
+def test_cell_of_maps_body_and_creeps_without_subtracting_the_radius():
+    env = WaterWorldHordeEnv(resolutions=(7,))
+    obs, _ = env.reset(seed=0)
+    ex, ey = env.params.extent
+    assert env.cell_of(0.0, 0.0, "N7") == 0 and env.cell_of(ex, ey, 7) == 48
+    for x, y, _ in obs[ARBITER][4:].reshape(-1, 3):
+        col, row = min(int(x / ex * 7), 6), min(int(y / ey * 7), 6)
+        assert env.cell_of(x, y, "N7") == row * 7 + col
+    assert env.cell_of(*obs[ARBITER][:2], "N7") == int(obs["learner_0"])
+
+
+VELOCITY_MAPS = "N3+N7v3+N5v2"
+
+
+def test_velocity_maps_pass_the_parallel_and_aec_api_tests():
+    env = WaterWorldHordeEnv(maps=VELOCITY_MAPS, velocity_max=300.0)
+    assert len(env.possible_agents) == 1 + 9 + 49 + 25
+    assert env.observation_space(env.agent_name("N7v3[0,0]")) == spaces.Discrete(49 * 9)
+    assert env.observation_space(env.agent_name("N5v2[4,4]")) == spaces.Discrete(25 * 4)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        parallel_api_test(env, num_cycles=200)
+    assert [str(w.message) for w in caught] == []
+    aec = parallel_to_aec(WaterWorldHordeEnv(maps=VELOCITY_MAPS))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        api_test(aec, num_cycles=10)
+    assert {str(w.message) for w in caught} - EXPECTED_API_WARNINGS == set()
+    assert pettingzoo.make("parallel", "horde/waterworld_horde-v0", maps="N7v3+N23").maps == "N7v3+N23"
+
+
+def test_velocity_maps_same_seed_same_steps_and_states_follow_the_body():
+    def trajectory(seed, steps=300):
+        env = WaterWorldHordeEnv(maps=VELOCITY_MAPS, num_creeps=2, velocity_max=300.0)
+        rng = np.random.default_rng(seed)
+        outs = [plain(env.reset(seed=seed))]
+        for _ in range(steps):
+            out = env.step(random_actions(env, rng))
+            x, y, vx, vy = out[4][ARBITER]["player_before_reset"]
+            # learner observations are the map's state s = cell * V² + velocity cell
+            vcol = min(max(int(np.floor((vx + 300.0) / 600.0 * 3)), 0), 2)
+            vrow = min(max(int(np.floor((vy + 300.0) / 600.0 * 3)), 0), 2)
+            name = env.agent_name("N7v3[3,3]")
+            assert out[4][name]["next_cell"] == env.cell_of(x, y, 7) * 9 + vrow * 3 + vcol
+            paid = [a for a in env.map_agents("N7v3") if out[1][a] == 1.0]
+            assert paid == ([env.map_agents("N7v3")[env.cell_of(x, y, 7)]]
+                            if out[4][ARBITER]["transition"] else [])
+            outs.append(plain(out))
+        return outs
+
+    a, b = trajectory(5), trajectory(5)
+    assert a == b
+
+
+def test_maps_and_resolutions_are_checked():
+    with pytest.raises(ValueError, match="listed twice"):
+        WaterWorldHordeEnv(maps="N7v3+N7v3")
+    with pytest.raises(ValueError, match="velocity cells per axis"):
+        WaterWorldHordeEnv(maps="N7v0")
+    with pytest.raises(ValueError, match="velocity_max"):
+        WaterWorldHordeEnv(maps="N7v3", velocity_max=0)
+    assert WaterWorldHordeEnv(resolutions="N3+N7").maps == "N3+N7"

@@ -30,7 +30,7 @@ def test_reward_trace_equals_the_fast_loop_5000_steps_588_agents():
     (AgentConfig(name="N3+N7+N23"), 1, 0),  # one creep: many board resets and dead boards
     (AgentConfig(name="N7", terminate=False, scale="one"), 8, 11),
     (AgentConfig(name="N5+N9", epsilon=0.2, gamma=0.5, alpha=0.3, scale="n"), 3, 12),
-    (AgentConfig(name="N3+N7v3+N23"), 1, 0),  # velocity maps across resets and dead boards
+    (AgentConfig(name="N3+N7v3+N23", velocity_max=1000.0), 1, 0),  # across resets, dead boards
     (AgentConfig(name="N7v3+N10v2", velocity_max=300.0, scale="n"), 8, 4),
 ])
 def test_reward_trace_equals_the_fast_loop_across_options(config, creeps, seed):

@@ -116,13 +116,13 @@ def test_field_per_map_adds_up_to_the_arbiters_q_tot(small):
     agent = small[0].agent
     eois = [(100.0, 100.0, 1.0), (30.0, 200.0, -1.0), (31.0, 201.0, -1.0)]
     f = I.superposed_field(agent, eois)
-    assert set(f.per_map) == {3, 7} and f.per_map[3].shape == (3, 3, 4)
+    assert set(f.per_map) == {"N3", "N7"} and f.per_map["N3"].shape == (3, 3, 4)
     np.testing.assert_allclose(f.combined, agent.q_field(eois), rtol=1e-12, atol=1e-12)
     # per map: scale_N * sum_i w_i Q_N[s, :, cell(EoI_i)]
     t = agent.table(7)
     cells = [agent.mapset.maps[1].cell(x, y) for x, y, _ in eois]
     want = 49.0 * sum(w * t[:, :, k].astype(np.float64) for (_, _, w), k in zip(eois, cells))
-    np.testing.assert_allclose(f.per_map[7].reshape(49, 4), want, rtol=1e-12)
+    np.testing.assert_allclose(f.per_map["N7"].reshape(49, 4), want, rtol=1e-12)
     # string EoIs parse the same; a finer sampling agrees with the coarse one at shared points
     g = I.superposed_field(agent, ["100,100,+1", "30,200,-1", "31,201,-1"], resolution=21)
     assert g.combined.shape == (21, 21, 4)
@@ -282,3 +282,59 @@ def test_cli_foreign_files(small, tmp_path, capsys):
     assert "no checkpoint at" in capsys.readouterr().err
     assert main(["inspect", str(junk), "--curve"]) == 2
     assert "unreadable results file" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- velocity maps
+@pytest.fixture(scope="module")
+def velocity_ckpt(tmp_path_factory):
+    d = tmp_path_factory.mktemp("inspect_v")
+    r = run(GameParams(), AgentConfig("N3+N7v3", velocity_max=400.0), 30_000, 2, keep_agent=True)
+    return r.agent, save(r.agent, d / "vel.agent.npz")
+
+
+def test_velocity_learner_is_a_mosaic_of_one_value_map_per_velocity_cell(velocity_ckpt):
+    agent, _ = velocity_ckpt
+    view = I.learner_value(agent, "N7v3[3,3]")
+    assert view.velocity == 3 and view.value.shape == (3, 3, 7, 7) and view.target == (3, 3)
+    assert view.greedy.shape == view.decisive.shape == (3, 3, 7, 7)
+    fig = I.plot_learner(agent, "N7v3[3,3]")
+    assert len([ax for ax in fig.axes if ax.images]) == 9  # V x V panels of N x N maps
+    titles = {ax.get_title() for ax in fig.axes}
+    assert "vx [-inf, -133.333), vy [-inf, -133.333)" in titles
+    # the map mosaic at a chosen velocity reads that velocity cell of every learner
+    at = I.map_values(agent, "N7v3", velocity=(300.0, -300.0))  # velocity cell [0, 2]
+    t = agent.table("N7v3").reshape(49, 9, 4, 49)[:, 0 * 3 + 2]
+    np.testing.assert_array_equal(at, t.max(axis=1).T.reshape(7, 7, 7, 7))
+    assert not np.array_equal(at, I.map_values(agent, "N7v3"))
+
+
+def test_velocity_field_depends_on_the_chosen_velocity(velocity_ckpt):
+    agent, _ = velocity_ckpt
+    e = [(100.0, 100.0, 1.0), (30.0, 200.0, -1.0)]
+    f0, f1 = I.superposed_field(agent, e), I.superposed_field(agent, e, velocity=(350.0, 0.0))
+    assert set(f0.per_map) == {"N3", "N7v3"}
+    np.testing.assert_array_equal(f0.per_map["N3"], f1.per_map["N3"])  # no velocity in N3
+    assert not np.array_equal(f0.per_map["N7v3"], f1.per_map["N7v3"])
+    n3_on_7 = agent.q_field(e, resolution=7, maps=["N3"])
+    np.testing.assert_allclose(f1.combined, n3_on_7 + f1.per_map["N7v3"], rtol=1e-12)
+
+
+def test_cli_velocity_learner_map_and_field(velocity_ckpt, capsys):
+    agent, ckpt = velocity_ckpt
+    cases = [
+        (["--learner", "N7v3[2,4]"], f"vel.agent.{agent.mapset.learner_name('N7v3[2,4]')}"
+                                     "_N7v3-2-4.png"),
+        (["--map", "N7v3", "--velocity", "200,-100"], "vel.agent.map_N7v3_v200,-100.png"),
+        (["--field", "--eoi", "100,100,+1", "--velocity=-50,25"],
+         "vel.agent.field_100x100+1_v-50,25.png"),
+    ]
+    for argv, name in cases:
+        assert main(["inspect", str(ckpt), *argv]) == 0
+        out = ckpt.with_name(name)
+        assert capsys.readouterr().out.strip() == str(out) and out.is_file()
+    for argv, match in [(["--map", "N7v3", "--velocity", "fast"], "bad --velocity"),
+                        (["--learner", "N7v3[0,0]", "--velocity", "1,1"], "goes with --field"),
+                        (["--map", "N7v2"], "no map N7v2")]:
+        assert main(["inspect", str(ckpt), *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("horde inspect: error: ") and match in err
