@@ -56,7 +56,7 @@ class RunParameters:
     """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
-    velocity_max: float = 500.0
+    velocity_max: float = 350.0
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix (``N7v3``); ignored by other maps."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
@@ -149,7 +149,7 @@ PRESETS: dict[str, ExperimentConfig] = {
     # NRES modalities (docs/modalities.md): place x velocity cells beside the paper's maps.
     "modalities": ExperimentConfig(
         name="modalities", agents=("N7", "N23", "N3+N7+N23", "N7v3", "N10v3", "N23v3",
-                                   "N3+N7v3+N23")),
+                                   "N3+N7v3+N23", "N7v3+N10v3")),
 }
 
 

@@ -29,7 +29,8 @@ SUM_LAYERS = ("N3", "N7", "N23")
 # One colour per agent name, stable across figures.
 _COLOURS = {"brownian": "black", "N3": "tab:blue", "N7": "tab:orange", "N23": "tab:green",
             "N3+N7+N23": "tab:red", "N10": "tab:blue", "N30": "tab:orange", "N50": "tab:green",
-            "N70": "tab:red", "N90": "tab:purple"}
+            "N70": "tab:red", "N90": "tab:purple", "N7v3": "tab:brown", "N10v3": "tab:pink",
+            "N23v3": "tab:olive", "N3+N7v3+N23": "tab:cyan", "N7v3+N10v3": "tab:purple"}
 
 
 def _pyplot():
@@ -242,7 +243,8 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
     data = load_results([out])
     name = store.read_manifest(out)["config"].get("name", out.name)
     fig_dir = Path(figures) if figures else out / "figures"
-    exp = {"single-res": "Experiment 1, single resolution", "multi-res": "Experiment 2, multiple resolutions"}
+    exp = {"single-res": "Experiment 1, single resolution", "multi-res": "Experiment 2, multiple resolutions",
+           "modalities": "NRES modalities"}
     prefix = exp.get(name, name)
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
     paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")

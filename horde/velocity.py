@@ -16,7 +16,7 @@ import math
 
 from numba import njit
 
-VELOCITY_MAX = 500.0
+VELOCITY_MAX = 350.0
 """Default ``velocity_max`` (pixels/s); the sweep behind it is in docs/modalities.md."""
 
 
