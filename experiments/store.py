@@ -20,8 +20,8 @@ import contextlib
 import json
 import os
 import re
+import secrets
 import subprocess
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -46,18 +46,34 @@ def agent_path(out: str | Path, agent: str, run: int) -> Path:
     return Path(out) / agent / f"run_{run}.agent.npz"
 
 
+def create_temp(directory: str | Path, prefix: str, suffix: str) -> tuple[int, Path]:
+    """Create a new file ``directory/<prefix><random><suffix>``; return its open fd and path.
+
+    Like ``tempfile.mkstemp``, but the file is created with mode 0o666 minus the
+    process's umask, as ``open()`` creates files: mkstemp's 0o600 would survive the
+    rename, and collaborators on a shared filesystem could not read the results.
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        path = Path(directory) / f"{prefix}{secrets.token_hex(4)}{suffix}"
+        try:
+            return os.open(path, flags, 0o666), path
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no unused temporary name {prefix}*{suffix} in {directory}")
+
+
 @contextlib.contextmanager
 def atomic_path(final: str | Path, suffix: str = ".npz") -> Iterator[Path]:
     """Yield a temp path next to ``final``; on success ``os.replace`` it onto ``final``.
 
     The temp name ends in ``suffix`` (some writers append ``.npz`` otherwise)
-    and starts with a dot, so readers listing ``run_*.npz`` never see it.
+    and starts with a dot, so readers listing ``run_*.npz`` never see it.  The
+    file's permissions follow the umask (:func:`create_temp`).
     """
     final = Path(final)
     final.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=".tmp" + suffix)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    fd, tmp_path = create_temp(final.parent, f".{final.name}.", ".tmp" + suffix)
     try:
         yield tmp_path
         os.replace(tmp_path, final)
@@ -273,7 +289,7 @@ def manifest_config(out: str | Path) -> ExperimentConfig:
     return from_dict({k: v for k, v in cfg.items() if k in ExperimentConfig.__dataclass_fields__})
 
 
-__all__ = ["run_path", "agent_path", "atomic_path", "write_run", "load_run", "run_complete",
+__all__ = ["run_path", "agent_path", "create_temp", "atomic_path", "write_run", "load_run", "run_complete",
            "list_runs", "list_agents", "load_agent", "code_version", "read_manifest", "prepare_dir",
            "remove_stale_temps",
            "manifest_config", "MANIFEST", "EXTENT_FIELDS"]

@@ -88,3 +88,21 @@ def test_stale_temps_of_killed_writers_are_removed_and_runs_kept(tmp_path):
     stale[0].write_bytes(b"half")
     store.prepare_dir(tmp_path, cfg)  # a restart sweeps them too
     assert store.list_runs(tmp_path, "N7") == [0] and not stale[0].exists()
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_written_files_follow_the_umask(tmp_path, umask, mode):
+    """Run files and the manifest get 0o666 minus the umask, like figures and reports (not mkstemp's 0o600)."""
+    import os
+    import stat
+
+    old = os.umask(umask)
+    try:
+        store.prepare_dir(tmp_path / "o", dataclasses.replace(PRESETS["multi-res"], runs=1, steps=50))
+        run = _write(tmp_path / "o")
+        with store.atomic_path(tmp_path / "o" / "other.json", suffix=".json") as tmp:
+            tmp.write_text("{}")
+    finally:
+        os.umask(old)
+    for p in (run, tmp_path / "o" / "manifest.json", tmp_path / "o" / "other.json"):
+        assert stat.S_IMODE(p.stat().st_mode) == mode, (p.name, oct(p.stat().st_mode))
