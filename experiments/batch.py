@@ -14,7 +14,9 @@ the command exit nonzero.
 Ray is imported lazily, only by the driver, so ``horde --help`` stays fast.
 Locally the driver always starts a fresh instance (``address="local"``): it
 never joins a cluster found through ``RAY_ADDRESS`` or a stale instance left
-by a killed job.  ``--address`` joins an existing cluster on purpose.
+by a killed job.  ``--address`` joins an existing cluster on purpose, and
+first of all: a cluster that does not answer within ``CONNECT_TIMEOUT_S`` is one
+``horde run: error:`` line, and nothing has been written to OUT.
 
 On a cluster (``pip install 'neorl-horde[cluster]'`` for Ray Jobs)::
 
@@ -140,12 +142,67 @@ def plan(cfg: ExperimentConfig, out: str | Path, checkpoint: bool = False,
 
 
 # --------------------------------------------------------------------------- Ray
+CONNECT_TIMEOUT_S = 30.0
+"""Longest wait for a cluster named by ``--address`` to answer before the job gives up."""
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of ``HOST:PORT`` or ``ray://HOST:PORT`` (``auto``: of RAY_ADDRESS), else None."""
+    if address == "auto":
+        address = os.environ.get("RAY_ADDRESS", "")
+    if address.startswith("ray://"):
+        address = address[len("ray://"):]
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return None
+    return host.strip("[]"), int(port)
+
+
+def check_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """Raise ValueError (one line) unless a Ray cluster answers at ``address`` within ``timeout`` s.
+
+    Ray's own ``ray.init(address=...)`` waits without bound on an address where
+    nothing answers and fails with a long traceback elsewhere, so the driver asks
+    first: a TCP connection to HOST:PORT (refused or unreachable fails at once),
+    then a join from a child process, killed after ``timeout``.  Nothing has been
+    written by then, so a bad address leaves OUT untouched.
+    """
+    import socket
+    import subprocess
+
+    hint = "start one (`ray start --head`) or drop --address to run on a fresh local instance"
+    hp = _host_port(address)
+    t0 = time.monotonic()
+    if hp is not None:
+        try:
+            socket.create_connection(hp, timeout=timeout).close()
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+            raise ValueError(f"--address {address}: no Ray cluster answers at {hp[0]}:{hp[1]} "
+                             f"({reason}); {hint}") from None
+    code = ("import logging, ray; ray.init(address=%r, log_to_driver=False, "
+            "logging_level=logging.ERROR); ray.shutdown()" % address)
+    left = max(1.0, timeout - (time.monotonic() - t0))
+    try:
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              timeout=left, env=dict(os.environ, RAY_USAGE_STATS_ENABLED="0"))
+    except subprocess.TimeoutExpired:
+        raise ValueError(f"--address {address}: no Ray cluster answered within {timeout:g} s; "
+                         f"{hint}") from None
+    if proc.returncode != 0:
+        lines = [ln.strip() for ln in proc.stderr.splitlines() if ln.strip()]
+        errors = [ln for ln in lines if ln.split(":", 1)[0].split(".")[-1].endswith(("Error", "Exception"))]
+        why = (errors or lines or [f"exit {proc.returncode}"])[-1]
+        raise ValueError(f"--address {address}: cannot join the Ray cluster: {why[:400]}")
+
+
 def init_ray(workers: int | None = None, address: str | None = None):
     """Start a fresh local Ray instance sized for this machine, or join ``address``.
 
     Returns the ``ray`` module and whether this call started Ray (and so
     should shut it down).  An instance already initialised in this process
-    (tests, notebooks) is reused as is.
+    (tests, notebooks) is reused as is.  A cluster that does not answer is a
+    ValueError (:func:`check_address`), after a bounded wait.
     """
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     import logging
@@ -156,7 +213,12 @@ def init_ray(workers: int | None = None, address: str | None = None):
         return ray, False
     common = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
     if address:
-        ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+        check_address(address)
+        try:
+            ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+        except ConnectionError as exc:  # Ray's RayError subclasses included; gone since the check
+            raise ValueError(f"--address {address}: cannot join the Ray cluster: "
+                             f"{_short_error(exc)}") from None
     else:
         ncpu = workers or os.cpu_count() or 1
         ray.init(address="local", num_cpus=ncpu, object_store_memory=OBJECT_STORE_BYTES, **common)
@@ -281,11 +343,17 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers}: must be >= 1")
     out = Path(out)
-    store.prepare_dir(out, cfg)
-    tasks, skipped = plan(cfg, out, checkpoint, min_task_seconds)
-    outcome = Outcome(out=out, skipped=skipped)
-    dispatch([Job(cfg, out, t) for t in tasks], outcome, workers=workers, address=address,
-             checkpoint=checkpoint, progress=progress, desc=cfg.name, file=file)
+    # A cluster is joined before anything is written: a bad --address leaves OUT untouched.
+    ray, joined = init_ray(workers, address) if address else (None, False)
+    try:
+        store.prepare_dir(out, cfg)
+        tasks, skipped = plan(cfg, out, checkpoint, min_task_seconds)
+        outcome = Outcome(out=out, skipped=skipped)
+        dispatch([Job(cfg, out, t) for t in tasks], outcome, workers=workers, address=address,
+                 checkpoint=checkpoint, progress=progress, desc=cfg.name, file=file)
+    finally:
+        if joined:
+            ray.shutdown()
     outcome.seconds = time.perf_counter() - t0
     return outcome
 

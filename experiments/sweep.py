@@ -286,15 +286,22 @@ def run_sweep(base: ExperimentConfig, grid: Grid, out: str | Path, *, workers: i
     out = Path(out)
     points = grid_points(validate(base), grid)
     sweep = plan_sweep_file(out, base, grid, points)
-    out.mkdir(parents=True, exist_ok=True)
-    _write_json(out / SWEEP_FILE, sweep)
-    for p in points:
-        store.prepare_dir(out / p.name, p.cfg)
-    work, skipped = plan(points, out, checkpoint, min_task_seconds)
-    outcome = batch.Outcome(out=out, skipped=skipped)
-    jobs = [batch.Job(w.point.cfg, out / w.point.name, w.task, prefix=f"{w.point.name}/") for w in work]
-    batch.dispatch(jobs, outcome, workers=workers, address=address, checkpoint=checkpoint,
-                   progress=progress, desc=f"sweep {len(points)} points", file=file)
+    # A cluster is joined before anything is written: a bad --address leaves OUT untouched.
+    ray, joined = batch.init_ray(workers, address) if address else (None, False)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        _write_json(out / SWEEP_FILE, sweep)
+        for p in points:
+            store.prepare_dir(out / p.name, p.cfg)
+        work, skipped = plan(points, out, checkpoint, min_task_seconds)
+        outcome = batch.Outcome(out=out, skipped=skipped)
+        jobs = [batch.Job(w.point.cfg, out / w.point.name, w.task, prefix=f"{w.point.name}/")
+                for w in work]
+        batch.dispatch(jobs, outcome, workers=workers, address=address, checkpoint=checkpoint,
+                       progress=progress, desc=f"sweep {len(points)} points", file=file)
+    finally:
+        if joined:
+            ray.shutdown()
     outcome.seconds = time.perf_counter() - t0
     return outcome
 

@@ -147,3 +147,38 @@ def test_ctrl_c_then_resume(tmp_path):
     seed = run_seed(0, "N50", 7)
     expect = run(rc.game_params(), rc.agent_config(), rc.steps, seed).reward
     assert np.array_equal(store.load_run(store.run_path(out, "N50", 7))["reward"], expect)
+
+
+def test_unreachable_address_is_one_line_and_writes_nothing(tmp_path):
+    """--address where no cluster answers: exit 2, one `horde run: error:` line, OUT untouched, no hang."""
+    import os
+    import time
+
+    out = tmp_path / "o"
+    t0 = time.monotonic()
+    p = subprocess.run([sys.executable, "-m", "experiments.cli", "run", "multi-res", "--agents", "N7",
+                        "--runs", "1", "--steps", "100", "--address", "127.0.0.1:1", "--out", str(out)],
+                       capture_output=True, text=True, timeout=60,
+                       env=dict(os.environ, RAY_USAGE_STATS_ENABLED="0"))
+    assert p.returncode == 2, p.stderr[-2000:]
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("horde run: error: --address 127.0.0.1:1: "), p.stderr
+    assert "Connection refused" in lines[0]
+    assert not out.exists()
+    assert time.monotonic() - t0 < 30
+
+
+def test_address_that_never_answers_is_a_bounded_wait(monkeypatch):
+    """A port that accepts TCP but never speaks Ray: ray.init would wait forever; the check gives up."""
+    import socket
+    import time
+
+    monkeypatch.setenv("RAY_AUTH_MODE", "disabled")  # else Ray refuses at once, before any wait
+    with socket.socket() as srv:
+        srv.bind(("127.0.0.1", 0))
+        srv.listen(8)
+        address = f"127.0.0.1:{srv.getsockname()[1]}"
+        t0 = time.monotonic()
+        with pytest.raises(ValueError, match=rf"--address {address}: "):
+            batch.check_address(address, timeout=3.0)
+        assert time.monotonic() - t0 < 10
