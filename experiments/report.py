@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,23 +89,52 @@ class AgentData:
         return self.reward[:, : n * b].reshape(self.runs, n, b).mean(axis=2, dtype=np.float64)
 
 
-def experiment_dirs(paths: Iterable[str | Path]) -> list[Path]:
-    """Results directories among ``paths``: each path itself if it has a manifest, else its subdirectories that do."""
+def find_results(paths: Iterable[str | Path]) -> tuple[list[Path], dict[str, str]]:
+    """Results directories under ``paths``, at any depth, and the directories skipped, with why.
+
+    A path holding ``manifest.json`` is one results directory (not searched further:
+    its folders are agents and figures); any other directory is searched down to
+    every depth.  Skipped, and named with the reason: a sweep's folder found below a
+    path (sweep.json; its points share agent names; a sweep named itself yields its
+    points) and a folder of run files without a manifest.
+    Hidden folders are not searched.
+    """
     dirs: list[Path] = []
+    skipped: dict[str, str] = {}
+    paths = list(paths)
     for p in map(Path, paths):
-        if (p / store.MANIFEST).is_file():
-            dirs.append(p)
-        elif p.is_dir():
-            dirs.extend(sorted(d for d in p.iterdir() if (d / store.MANIFEST).is_file()))
-        else:
+        if not p.is_dir():
             raise ValueError(f"{p}: no such results directory")
+        for root, subdirs, _ in os.walk(p):
+            d = Path(root)
+            subdirs.sort()
+            if (d / store.MANIFEST).is_file():
+                dirs.append(d)
+                subdirs.clear()
+            elif d != p and (d / "sweep.json").is_file():
+                skipped[str(d)] = "a sweep (sweep.json): use `horde sweep-report`, or name one point"
+                subdirs.clear()
+            else:
+                subdirs[:] = [s for s in subdirs if not s.startswith(".")]
+                if d != p and store.list_runs(d.parent, d.name):
+                    skipped[str(d.parent)] = f"run files but no {store.MANIFEST}"
     if not dirs:
         raise ValueError(f"no results directory (with {store.MANIFEST}) under {', '.join(map(str, paths))}")
-    return dirs
+    return dirs, skipped
+
+
+def experiment_dirs(paths: Iterable[str | Path]) -> list[Path]:
+    """Results directories under ``paths``, at any depth (see :func:`find_results`)."""
+    return find_results(paths)[0]
 
 
 def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
-    """Every agent's runs from the given results directories (first directory wins on a name clash)."""
+    """Every agent's runs from the results directories under ``paths``.
+
+    Refuses (ValueError) to choose when two directories hold the same agent,
+    naming both with their runs and steps: the report would silently mix
+    experiments otherwise.  Name the directories to report instead.
+    """
     paths = list(paths)
     for p in map(Path, paths):
         # A sweep's points share agent names: merging them would report the first point as "the" result.
@@ -112,10 +142,22 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
             raise ValueError(f"{p} is a sweep (sweep.json), one experiment per grid point: use "
                              f"`horde sweep-report {p}`, or `horde report {p}/<point>` for one point")
     data: dict[str, AgentData] = {}
-    for d in experiment_dirs(paths):
+    clashes: dict[str, list[AgentData]] = {}
+    unique = {d.resolve(): d for d in reversed(experiment_dirs(paths))}  # the first spelling kept
+    for d in reversed(list(unique.values())):
         for agent in store.list_agents(d):
-            if agent not in data:
-                data[agent] = AgentData(agent, store.load_agent(d, agent)["reward"], str(d))
+            a = AgentData(agent, store.load_agent(d, agent)["reward"], str(d))
+            if agent in data:
+                clashes.setdefault(agent, [data[agent]]).append(a)
+            else:
+                data[agent] = a
+    if clashes:
+        which = "; ".join(f"{name} in " + " and ".join(f"{a.source} ({a.runs} runs x {a.steps:,} steps)"
+                                                        for a in found)
+                          for name, found in clashes.items())
+        raise ValueError(f"the same agent is in more than one results directory, so the report "
+                         f"would mix experiments: {which}. Name the directories to report, each "
+                         f"agent in one of them")
     return data
 
 
@@ -325,13 +367,45 @@ def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
 
 
 CLAIMS = (claim1, claim2, claim3, claim4, claim5)
+CLAIM_AGENTS = {1: ("brownian", *SINGLE), 2: SINGLE, 3: ("N70", "N10"), 4: (MULTI, *LAYERS), 5: (MULTI, "N7")}
+"""The agents each claim is about (claim 1 falls back to every neoRL agent present)."""
+PAPER_RUNS, PAPER_STEPS = 100, 150_000
+"""The size of the paper's experiments: its claims are about 100 runs of 150,000 steps."""
+
+
+def run_size(claim: dict[str, Any], data: dict[str, AgentData]) -> dict[str, Any]:
+    """The runs behind a claim's verdict: ``{"runs_steps": {agent: [R, T]}, "size": str, "size_matches_paper": bool}``.
+
+    A verdict from fewer than 100 runs or from runs of another length than 150,000
+    steps is not the paper's claim checked at the paper's size: ``size`` says so.
+    """
+    names = [n for n in CLAIM_AGENTS[claim["claim"]] if n in data]
+    if claim["claim"] == 1 and not any(n in SINGLE for n in names):
+        names += [n for n in data if n not in names]
+    sizes = {n: [data[n].runs, data[n].steps] for n in names}
+    if not sizes:
+        return {"runs_steps": {}, "size": "no runs", "size_matches_paper": False}
+    kinds = sorted({tuple(v) for v in sizes.values()})
+    text = (f"{kinds[0][0]} runs x {kinds[0][1]:,} steps" if len(kinds) == 1 else
+            "; ".join(f"{n} {r} x {t:,}" for n, (r, t) in sizes.items()) + " (runs x steps)")
+    ok = all(r >= PAPER_RUNS and t == PAPER_STEPS for r, t in kinds)
+    if not ok:
+        text += f"; the paper's claims are about {PAPER_RUNS} runs x {PAPER_STEPS:,} steps"
+    return {"runs_steps": sizes, "size": text, "size_matches_paper": ok}
 
 
 def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
-    """``{"agents": {NAME: stats}, "claims": [...], "definitions": {...}}`` for the given results."""
+    """``{"agents": {NAME: stats}, "claims": [...], "sources": {...}, "definitions": {...}}``.
+
+    ``sources``: ``read``, the results directories found (at any depth under
+    ``paths``), and ``skipped``, the directories left out with the reason.
+    Each claim carries the size of the runs behind it (:func:`run_size`).
+    """
+    dirs, skipped = find_results(paths)
     data = load_results(paths)
     return {"agents": {n: agent_stats(a) for n, a in data.items()},
-            "claims": [c(data) for c in CLAIMS],
+            "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
+            "sources": {"read": [str(d) for d in dirs], "skipped": skipped},
             "definitions": {
                 "total": "reward accumulated over a run; mean and 95% t-interval over runs",
                 "early_per_step": f"mean reward per step over the first {EARLY_FRACTION:.0%} of steps",
@@ -381,8 +455,15 @@ def to_markdown(report: dict[str, Any]) -> str:
                      f"{_num(s['early_per_step'], 4)} | {_num(s['last10_per_step'], 4)} | "
                      f"{_ci(s['last10_ci95'], 4)} | {_num(s['t50_steps'], 0)} |")
     lines += ["", "Definitions: " + "; ".join(f"**{k}**: {v}" for k, v in report["definitions"].items()), ""]
+    sources = report.get("sources")
+    if sources:
+        lines += ["Results read from: " + ", ".join(f"`{d}`" for d in sources["read"]) + "."]
+        if sources["skipped"]:
+            lines += ["Skipped: " + "; ".join(f"`{d}` ({why})" for d, why in sources["skipped"].items()) + "."]
+        lines += [""]
     for c in report["claims"]:
-        lines += [f"## Claim {c['claim']}: **{c['verdict']}**", "", f"> {c['statement']}", "",
+        size = f" ({c['size']})" if "size" in c else ""
+        lines += [f"## Claim {c['claim']}: **{c['verdict']}**{size}", "", f"> {c['statement']}", "",
                   f"Criterion: {c['criterion']}.", ""]
         if c["tests"]:
             lines += ["| test | estimate | 95% CI | verdict |", "|---|---:|---|---|"]
@@ -404,6 +485,8 @@ def emit(text: str, output: str | Path | None) -> None:
 
 def cmd_report(args: argparse.Namespace) -> int:
     report = build_report(args.out)
+    for d, why in report["sources"]["skipped"].items():
+        print(f"horde report: skipped {d}: {why}", file=sys.stderr)
     emit(to_json(report) if args.format == "json" else to_markdown(report), args.output)
     return 0
 
@@ -415,10 +498,14 @@ def register(subparsers) -> None:
                     "claims, the measured numbers with 95% confidence intervals and a verdict: holds / does "
                     "not hold / inconclusive. Claims whose agents are missing are inconclusive.",
         epilog="OUT may be one results directory (with manifest.json) or a directory holding several "
-               "(e.g. the output of `horde reproduce`). Verdict rule: a comparison A > B holds if the 95% "
+               "at any depth (e.g. the output of `horde reproduce`); sweeps and run folders without a "
+               "manifest are skipped and named. Two directories holding the same agent are refused: "
+               "name the ones to report. Verdict rule: a comparison A > B holds if the 95% "
                "CI of A - B lies above 0, does not hold if it lies below 0, else is inconclusive; a claim "
-               "holds if all its tests hold and does not hold if any does not.")
+               "holds if all its tests hold and does not hold if any does not. Each verdict states the "
+               "runs x steps behind it, flagged when not the paper's 100 x 150,000.")
     p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
-    p.add_argument("--format", choices=("markdown", "json"), default="markdown", help="output format")
+    p.add_argument("--format", choices=("markdown", "json"), default="markdown",
+                   help="output format (default: markdown)")
     p.add_argument("--output", "-o", metavar="FILE", help="write the report to FILE instead of stdout")
     p.set_defaults(func=cmd_report)

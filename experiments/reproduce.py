@@ -56,7 +56,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     (out / "report.json").write_text(report.to_json(rep) + "\n")
     print(f"report: {out / 'report.md'}, {out / 'report.json'}", file=file)
     for c in rep["claims"]:
-        print(f"claim {c['claim']}: {c['verdict']}", file=file)
+        print(f"claim {c['claim']}: {c['verdict']} ({c['size']})", file=file)
     return rc
 
 

@@ -112,3 +112,79 @@ def test_report_from_disk_json_and_markdown(tmp_path):
     assert "## Claim 5" in md and "| N3+N7+N23 | 5 | 3000 |" in md
     with pytest.raises(ValueError, match="no results directory"):
         R.build_report([tmp_path / "multi" / "N7"])
+
+
+def _write_dir(out, agents, runs, steps, p=0.01):
+    cfg = ExperimentConfig(name="synthetic", agents=tuple(agents), runs=runs, steps=steps)
+    store.prepare_dir(out, cfg)
+    for name in agents:
+        a = synth(name, p, runs=runs, steps=steps, tau=100)
+        for i in range(runs):
+            store.write_run(out, name, i, reward=a.reward[i], good=1, bad=0, resets=0, seed=i, seconds=0.0)
+
+
+def test_report_refuses_two_sources_of_one_agent_naming_both(tmp_path):
+    """A 1 x 5 N7 next to a 4 x 2,000 N7 under one parent: no silent first-wins, both named."""
+    _write_dir(tmp_path / "a-tiny", ["N7"], 1, 5)
+    _write_dir(tmp_path / "b-real", ["N7", "N3"], 4, 2000)
+    with pytest.raises(ValueError) as e:
+        R.build_report([tmp_path])
+    msg = str(e.value)
+    assert "N7 in" in msg and "a-tiny (1 runs x 5 steps)" in msg and "b-real (4 runs x 2,000 steps)" in msg
+    assert "N3 in" not in msg
+    with pytest.raises(ValueError, match="N7 in"):  # the same when both are named
+        R.build_report([tmp_path / "a-tiny", tmp_path / "b-real"])
+    assert R.build_report([tmp_path / "b-real"])["agents"]["N7"]["runs"] == 4
+    assert R.build_report([tmp_path / "b-real", tmp_path / "b-real"])["agents"]["N7"]["runs"] == 4
+
+
+def test_report_finds_experiments_at_any_depth_and_names_what_it_skipped(tmp_path, capsys):
+    _write_dir(tmp_path / "quick" / "single-res", ["brownian", "N10"], 2, 300)
+    _write_dir(tmp_path / "deep" / "er" / "multi-res", ["N7", "N3+N7+N23"], 2, 300)
+    _write_dir(tmp_path / "sw" / "point-1", ["N7"], 2, 300)  # a sweep's point: same agents
+    (tmp_path / "sw" / "sweep.json").write_text("{}")
+    orphan = tmp_path / "loose"
+    store.write_run(orphan, "N23", 0, reward=np.zeros(300, np.int8), good=0, bad=0, resets=0, seed=0,
+                    seconds=0.0)
+    rep = R.build_report([tmp_path])
+    assert set(rep["agents"]) == {"brownian", "N10", "N7", "N3+N7+N23"}
+    assert sorted(rep["sources"]["read"]) == sorted(
+        str(tmp_path / p) for p in ("quick/single-res", "deep/er/multi-res"))
+    skipped = rep["sources"]["skipped"]
+    assert set(skipped) == {str(tmp_path / "sw"), str(orphan)}
+    assert "sweep" in skipped[str(tmp_path / "sw")] and "no manifest" in skipped[str(orphan)]
+    md = R.to_markdown(rep)
+    assert "Skipped: " in md and str(orphan) in md
+    from experiments import cli
+
+    assert cli.main(["report", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert f"horde report: skipped {orphan}: run files but no manifest.json" in err
+
+
+def test_each_verdict_states_the_size_of_its_runs(tmp_path):
+    data = {"N7": synth("N7", 0.01, runs=4, steps=2000), "N3+N7+N23": synth("N3+N7+N23", 0.03, runs=4, steps=2000)}
+    c = dict(R.claim5(data), **R.run_size(R.claim5(data), data))
+    assert c["runs_steps"] == {"N3+N7+N23": [4, 2000], "N7": [4, 2000]}
+    assert not c["size_matches_paper"]
+    assert c["size"] == "4 runs x 2,000 steps; the paper's claims are about 100 runs x 150,000 steps"
+    data["N7"] = synth("N7", 0.01, runs=1, steps=2000)
+    assert R.run_size(R.claim5(data), data)["size"].startswith("N3+N7+N23 4 x 2,000; N7 1 x 2,000 (runs x steps)")
+    big = R.AgentData("N7", np.zeros((100, 150_000), np.int8), "x")
+    full = {"N7": big, "N3+N7+N23": R.AgentData("N3+N7+N23", big.reward, "x")}
+    s = R.run_size({"claim": 5}, full)
+    assert s == {"runs_steps": {"N3+N7+N23": [100, 150_000], "N7": [100, 150_000]},
+                 "size": "100 runs x 150,000 steps", "size_matches_paper": True}
+    _write_dir(tmp_path / "m", ["N7", "N3+N7+N23"], 3, 500)
+    md = R.to_markdown(R.build_report([tmp_path / "m"]))
+    heads = [ln for ln in md.splitlines() if ln.startswith("## Claim 5: ")]
+    assert heads and heads[0].endswith("** (3 runs x 500 steps; the paper's claims are about 100 runs x "
+                                       "150,000 steps)"), heads
+
+
+def test_report_help_says_markdown_is_the_default(capsys):
+    from experiments import cli
+
+    with pytest.raises(SystemExit):
+        cli.main(["report", "--help"])
+    assert "(default: markdown)" in " ".join(capsys.readouterr().out.split())
