@@ -41,6 +41,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from experiments.shadowing import shadowed
+
+    problems = shadowed()  # before any command imports a package of the wrong folder
+    if problems:
+        for p in problems:
+            print(f"horde: error: {p}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
