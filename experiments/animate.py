@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from experiments.inspection import BAD_COLOUR, DPI, GOOD_COLOUR, THRUST_VECTORS
+from experiments.inspection import BAD_COLOUR, DPI, GOOD_COLOUR, THRUST_VECTORS, check_checkpoint_file
 
 DEFAULT_AGENT = "N3+N7+N23"
 TRAIL = 40  # steps of trail behind the player
@@ -84,6 +84,7 @@ def make_agent_for(agent: str | None, checkpoint, params, seed: int, train_steps
         path = Path(checkpoint)
         if not path.is_file():
             raise ValueError(f"no checkpoint at {path}")
+        check_checkpoint_file(path)
         try:
             a = load(path)
         except CheckpointError as exc:
@@ -99,6 +100,16 @@ def make_agent_for(agent: str | None, checkpoint, params, seed: int, train_steps
         return run(params, config, int(train_steps), int(seed), keep_agent=True).agent
     return make_agent(config, params.extent, int(seed),
                       eoi_weights=(params.reward_good, params.reward_bad))
+
+
+def default_grid(agent) -> int | None:
+    """The map whose grid is drawn unless ``--grid`` says otherwise: the agent's coarsest.
+
+    A fine map's grid (N23: 529 cells on a 400-pixel panel) hides the creeps; the
+    coarsest shows the cells without covering the board.  None for Brownian motion.
+    """
+    resolutions = getattr(agent, "resolutions", ())
+    return min(resolutions) if resolutions else None
 
 
 def record(agent, params, steps: int, seed: int, frozen: bool = False,
@@ -241,7 +252,7 @@ def animate(agent: str | None = None, steps: int = 600, checkpoint=None, grid: i
     """Film ``steps`` real env steps of an agent into a GIF of ``steps`` frames; returns the path.
 
     grid: the N of the place-cell map drawn on the board (default: the agent's
-    finest map; none for Brownian motion).  The GIF is
+    coarsest map, :func:`default_grid`; none for Brownian motion).  The GIF is
     ``(PANEL_IN * DPI * panels) x (PANEL_IN * DPI)`` pixels, panels = 2 for a
     neoRL agent (board + field), 1 for Brownian motion.
     """
@@ -259,7 +270,7 @@ def animate(agent: str | None = None, steps: int = 600, checkpoint=None, grid: i
     params = GameParams()
     a = make_agent_for(agent, checkpoint, params, seed, train_steps)
     if grid is None:
-        grid = max(a.resolutions) if a.resolutions else None
+        grid = default_grid(a)
     elif isinstance(grid, bool) or not 1 <= int(grid) <= int(min(params.extent)):
         raise ValueError(f"--grid must be in [1, {int(min(params.extent))}], got {grid!r}")
     learnt = a.steps
@@ -292,7 +303,7 @@ def register(sub) -> None:
     p.add_argument("--train-steps", type=int, default=0,
                    help="pre-train a fresh agent this many steps with the fast loop first")
     p.add_argument("--grid", type=int, default=None,
-                   help="draw the N x N grid of this map (default: the agent's finest map)")
+                   help="draw the N x N grid of this map (default: the agent's coarsest map)")
     p.add_argument("--seed", type=int, default=0, help="seed of the board and of a fresh agent")
     p.add_argument("--fps", type=int, default=25, help="GIF frames per second (default 25)")
     p.add_argument("--out", default="run.gif", help="GIF to write (default run.gif)")

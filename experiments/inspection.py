@@ -68,6 +68,7 @@ def load_agent(checkpoint):
     path = Path(checkpoint)
     if not path.is_file():
         raise ValueError(f"no checkpoint at {path}")
+    check_checkpoint_file(path)
     try:
         agent = load(path)
     except CheckpointError as exc:
@@ -82,6 +83,17 @@ def load_agent(checkpoint):
     if not isinstance(agent, NeoRLAgent):
         raise ValueError(f"{path}: a {agent.name} agent has no learners to inspect")
     return agent
+
+
+def check_checkpoint_file(path) -> None:
+    """ValueError "not a horde checkpoint" unless ``path`` is a zip archive (what every .npz is).
+
+    Anything else (a PNG, a text file, a truncated download) would reach np.load,
+    which takes unknown bytes for a pickle and says "pickled (object) data".
+    """
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path}: not a horde checkpoint (not an .npz archive: another kind of "
+                         "file, or a truncated or corrupt one)")
 
 
 def _agent(agent_or_path):
@@ -103,7 +115,9 @@ def _map_n(agent, map_) -> int:
         n = int(map_)
     else:
         raise ValueError(f"map must be N<k> or k, got {map_!r}")
-    agent.mapset.map_index(n)  # raises "no map N5 in N3+N7; maps are N3+N7"
+    if n not in agent.resolutions:
+        valid = ", ".join(f"{m} (N{m})" for m in agent.resolutions)
+        raise ValueError(f"no map N{n} in {agent.name}; valid maps: {valid}")
     return n
 
 
@@ -284,7 +298,8 @@ def parse_eoi(text: str) -> tuple[float, float, float]:
     """``"X,Y,W"`` (or ``"X,Y"``, W = +1) -> (x, y, w): an EoI at pixel (x, y) with weight w."""
     parts = [p.strip() for p in str(text).split(",")]
     if len(parts) not in (2, 3):
-        raise ValueError(f"bad --eoi {text!r}: expected X,Y,W such as 120,80,+1 (W = +1 GOOD, -1 BAD)")
+        raise ValueError(f"bad --eoi {text!r}: expected X,Y,W such as 120,80,+1 (W = +1 GOOD, "
+                         "-1 BAD), or X,Y for W = +1")
     try:
         vals = [float(p) for p in parts]
     except ValueError:
@@ -434,8 +449,10 @@ def learning_curve(source, window: int | None = None):
 
     source: ``OUT/<agent>/run_<i>.npz``, a RunResult, or a reward array (int8[steps]).
     t: int64[steps] (1-based); accumulated: int64[steps]; smooth: float64[steps],
-    the mean reward of the last ``window`` steps (fewer at the start); window
-    defaults to steps / 30, at least 1.
+    the mean reward of the last ``window`` steps, NaN before step ``window`` (a
+    mean of the first few steps alone would be a spike that squashes the curve's
+    scale, as in ``horde plot``'s per-step figure); window defaults to steps / 30,
+    at least 1, and is capped at the run's length.
     """
     reward, _ = _reward_of(source)
     if reward.ndim != 1 or reward.size == 0:
@@ -444,10 +461,11 @@ def learning_curve(source, window: int | None = None):
     w = max(1, steps // 30) if window is None else int(window)
     if w < 1:
         raise ValueError(f"window must be >= 1, got {window!r}")
+    w = min(w, steps)
     c = np.concatenate([[0], np.cumsum(reward, dtype=np.int64)])
     t = np.arange(1, steps + 1)
-    lo = np.maximum(t - w, 0)
-    smooth = (c[t] - c[lo]) / (t - lo)
+    smooth = np.full(steps, np.nan)
+    smooth[w - 1:] = (c[w:] - c[:-w]) / w
     return t, c[1:], smooth
 
 
@@ -455,7 +473,7 @@ def plot_learning_curve(source, window: int | None = None, label: str | None = N
     """Accumulated reward (top) and smoothed reward per step (bottom) of one run. Figure 7 x 5.6 in."""
     reward, what = _reward_of(source)
     t, acc, smooth = learning_curve(reward, window)
-    w = max(1, reward.size // 30) if window is None else int(window)
+    w = min(max(1, reward.size // 30) if window is None else int(window), reward.size)
     plt = pyplot()
     fig, (a0, a1) = plt.subplots(2, 1, figsize=(7, 5.6), dpi=DPI, sharex=True,
                                  layout="constrained")
@@ -561,9 +579,9 @@ def register(sub) -> None:
     p.add_argument("--power", type=float, default=1.0,
                    help="with --map: colour scale exponent (e.g. 0.5 brings out small values)")
     p.add_argument("--field", action="store_true", help="the arbiter's superposed field")
-    p.add_argument("--eoi", action="append", default=[], metavar="X,Y,W",
-                   help="an element of interest at pixel (X, Y) with weight W (+1 GOOD, -1 BAD); "
-                        "repeat for several")
+    p.add_argument("--eoi", action="append", default=[], metavar="X,Y[,W]",
+                   help="an element of interest at pixel (X, Y) with weight W (+1 GOOD, -1 BAD; "
+                        "default +1 when W is left out); repeat for several")
     p.add_argument("--resolution", type=int, default=None,
                    help="with --field: sample the combined field on an R x R grid (default: the "
                         "finest map)")

@@ -108,3 +108,28 @@ def test_cli_bad_input_is_one_clear_line(ckpt, tmp_path, capsys, argv, message):
     err = capsys.readouterr().err.strip()
     assert err.startswith("horde animate: error: ") and message in err and "\n" not in err
     assert not (tmp_path / "x.gif").exists()
+
+
+def test_default_grid_is_the_coarsest_map(ckpt, tmp_path, monkeypatch):
+    """N3+N7 draws the N3 grid unless --grid says otherwise (the finest map's grid hides the board)."""
+    seen = {}
+
+    def fake_render(rec, params, out, *, grid=None, **kw):
+        seen["grid"] = grid
+        return out
+
+    monkeypatch.setattr(A, "render_gif", fake_render)
+    A.animate(checkpoint=ckpt, steps=2, out=tmp_path / "g.gif", progress=False)
+    assert seen["grid"] == 3
+    A.animate(checkpoint=ckpt, steps=2, out=tmp_path / "g.gif", grid=7, progress=False)
+    assert seen["grid"] == 7
+    A.animate(agent="brownian", steps=2, out=tmp_path / "g.gif", progress=False)
+    assert seen["grid"] is None
+
+
+def test_a_png_as_checkpoint_is_not_a_horde_checkpoint(tmp_path, capsys):
+    png = tmp_path / "run.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    assert main(["animate", "--checkpoint", str(png), "--out", str(tmp_path / "x.gif")]) == 2
+    err = capsys.readouterr().err
+    assert f"{png}: not a horde checkpoint" in err and "pickle" not in err

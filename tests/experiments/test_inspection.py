@@ -149,10 +149,21 @@ def test_learning_curve_from_file_result_or_array(small):
     np.testing.assert_array_equal(acc, np.cumsum(r.reward.astype(np.int64)))
     assert smooth[99] == pytest.approx(r.reward[:100].mean())
     assert smooth[-1] == pytest.approx(r.reward[-100:].mean())
-    assert smooth[0] == r.reward[0]
+    assert np.isnan(smooth[:99]).all()  # no partial windows: a mean of a few steps is a spike
     for src in (r, r.reward):
         t2, acc2, s2 = I.learning_curve(src, window=100)
         np.testing.assert_array_equal(acc2, acc) and np.testing.assert_array_equal(s2, smooth)
+
+
+def test_learning_curve_has_no_partial_window_spike():
+    """A first step of -1, then a quiet +-0.02 curve: the smoothed curve starts at a full window."""
+    reward = np.zeros(3000, np.int8)
+    reward[0] = -1
+    reward[50::50] = 1
+    t, acc, smooth = I.learning_curve(reward, window=100)
+    full = smooth[~np.isnan(smooth)]
+    assert full.size == 3000 - 99 and np.nanmin(smooth) > -0.02
+    assert I.learning_curve(reward, window=10_000)[2][-1] == pytest.approx(reward.mean())  # capped
 
 
 def test_parse_eoi_and_board_size():
@@ -246,7 +257,7 @@ def test_cli_out_option(small, tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["--learner", "learner_9999"], "learner_0 .. learner_57"),
     (["--learner", "N5[1,1]"], "unknown learner"),
-    (["--map", "5"], "no map N5 in N3+N7"),
+    (["--map", "5"], "no map N5 in N3+N7; valid maps: 3 (N3), 7 (N7)"),
     (["--map", "seven"], "bad map name"),
     (["--map", "7", "--power", "-1"], "power must be a positive number"),
     (["--field"], "--field needs at least one --eoi"),
@@ -278,7 +289,20 @@ def test_cli_foreign_files(small, tmp_path, capsys):
     junk.write_bytes(b"not a zip at all")
     assert main(["inspect", str(junk), "--map", "3"]) == 2
     assert "corrupt" in capsys.readouterr().err
+    png = tmp_path / "figure.png"  # a user passing a figure: not "pickled (object) data"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    assert main(["inspect", str(png), "--map", "3"]) == 2
+    err = capsys.readouterr().err
+    assert f"{png}: not a horde checkpoint" in err and "pickle" not in err
     assert main(["inspect", str(tmp_path / "missing.npz"), "--map", "3"]) == 2
     assert "no checkpoint at" in capsys.readouterr().err
     assert main(["inspect", str(junk), "--curve"]) == 2
     assert "unreadable results file" in capsys.readouterr().err
+
+
+def test_eoi_help_documents_the_default_weight(capsys):
+    with pytest.raises(SystemExit):
+        main(["inspect", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--eoi X,Y[,W]" in text and "default +1 when W is left out" in text
+    assert I.parse_eoi("160,60") == (160.0, 60.0, 1.0)
