@@ -106,8 +106,17 @@ def plot_accumulated(data: dict, out_dir: Path, title: str = "") -> list[Path]:
 
 def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "") -> list[Path]:
     """Experiment 2's figure: reward per time step averaged over runs, with the algebraic sum of the layers."""
+    return _save(per_step_figure(data, window, title), out_dir, "per_step")
+
+
+def per_step_figure(data: dict, window: int = DEFAULT_WINDOW, title: str = ""):
+    """The Figure of :func:`plot_per_step`; its legend sits below the axes, never on a curve.
+
+    (Inside the axes any corner is crossed by some agent's curve: N10 rises through
+    the upper left around 40-55 k steps of experiment 1.)
+    """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
     steps = {a.steps for a in data.values()}
     w = min(window, min(steps))
     for name, a in data.items():
@@ -118,14 +127,12 @@ def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title
         ax.plot(curves[0][0], sum(c[1] for c in curves), color="grey", ls="--", lw=1.3,
                 label="N3 + N7 + N23 (algebraic sum)")
     ax.axhline(0, color="grey", lw=0.5)
-    ax.set_xlabel("time steps")
+    ax.set_xlabel(f"time steps (each point: moving average over the last {w:,} time steps)")
     ax.set_ylabel("reward per time step (mean over runs)")
     ax.set_title(title or "Reward per time step")
-    ax.text(0.99, 0.02, f"moving average over {w:,} time steps", transform=ax.transAxes,
-            ha="right", va="bottom", fontsize=8, color="dimgrey")
-    ax.legend(loc="upper left", fontsize=8)
+    fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     ax.grid(alpha=0.3)
-    return _save(fig, out_dir, "per_step")
+    return fig
 
 
 def dealt_board(seed: int = 3, warmup: int = 40):

@@ -38,3 +38,23 @@ def test_plot_dir_writes_figures(tmp_path):
         head = p.read_bytes()[:8]
         assert p.stat().st_size > 5000
         assert head.startswith(b"\x89PNG") or head.startswith(b"%PDF")
+
+
+def test_per_step_legend_covers_no_curve():
+    """Every agent's curve in every corner (N10 crossing the upper left): the legend sits outside the axes."""
+    from experiments.report import AgentData
+
+    t = np.arange(20_000)
+    data = {}
+    for k, name in enumerate(("brownian", "N10", "N30", "N50", "N70", "N90")):
+        p = 0.002 + 0.01 * k * (1 - np.exp(-t / (1000 + 2000 * k)))  # curves through the whole box
+        rng = np.random.Generator(np.random.PCG64(k))
+        data[name] = AgentData(name, (rng.random((2, t.size)) < p).astype(np.int8), "synthetic")
+    fig = plots.per_step_figure(data, window=500)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    ax = fig.axes[0]
+    legends = fig.legends + [a.get_legend() for a in fig.axes if a.get_legend()]
+    assert len(legends) == 1 and len(legends[0].get_texts()) == 6
+    assert not legends[0].get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
+    plots._pyplot().close(fig)
