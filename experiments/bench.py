@@ -110,12 +110,14 @@ def bench_agent_in_child(name: str, steps: int = AGENT_STEPS) -> dict:
 
 
 def parse_agents(text: str) -> list[str]:
-    """``"N7,N3+N7+N23"`` -> ["N7", "N3+N7+N23"], each checked as an agent name."""
+    """``"N7,N3+N7+N23"`` -> ["N7", "N3+N7+N23"], each checked as an agent name; ``"none"`` -> []."""
     from horde.agents import AgentConfig
 
+    if text.strip().lower() == "none":
+        return []
     names = [a.strip() for a in text.split(",") if a.strip()]
     if not names:
-        raise ValueError(f"--agents: no agent names in {text!r}")
+        raise ValueError(f"--agents: no agent names in {text!r} (give 'none' for no agent rows)")
     return [AgentConfig(name=a).name for a in names]
 
 
@@ -130,8 +132,12 @@ def run_benchmarks(args) -> list[dict]:
     if args.steps is not None and args.steps < 1:
         raise ValueError(f"--steps must be >= 1, got {args.steps}")
     results = []
-    agents = getattr(args, "agents", None)
-    if agents is None:
+    text = getattr(args, "agents", None)
+    agents = DEFAULT_AGENTS if text is None else parse_agents(text)  # names checked before any timing
+    doors = not getattr(args, "no_game", False)
+    if not doors and not agents:
+        raise ValueError("--agents none with --no-game: nothing to time")
+    if doors:  # the game alone and through the Gymnasium and PettingZoo doors
         if args.steps is None:
             results.append(bench_game())
             results.append(bench_game_env())
@@ -139,9 +145,6 @@ def run_benchmarks(args) -> list[dict]:
             results.append(bench_game(args.steps))
             results.append(bench_game_env(min(args.steps, 1_000_000)))
         results.append(bench_pettingzoo_door(args.steps))
-        agents = DEFAULT_AGENTS
-    else:
-        agents = parse_agents(agents)
     for name in agents:
         results.append(bench_agent_in_child(name, args.steps or AGENT_STEPS))
     return results
@@ -176,15 +179,21 @@ def main(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser(
         "bench", help="measure steps/s of the game, the agents and the API doors",
-        description="Time the compiled game, the Gymnasium door and (per agent) game + "
-                    "learners + arbiter, each after a compile warm-up, on one core.")
+        description="Time the compiled game, the Gymnasium and PettingZoo doors and (per agent) "
+                    "game + learners + arbiter, each after a compile warm-up, on one core.",
+        epilog="Rows: the game, game:env.step and N3+N7+N23:pettingzoo (drop them with --no-game), "
+               "then one row per agent of --agents (none: no agent rows). So `horde bench --agents "
+               "none` times the game and its doors alone, without the 1 GB N90; `horde bench "
+               "--agents N7 --no-game` times N7 alone.")
     p.add_argument("--json", action="store_true", help="print a JSON list of records")
     p.add_argument("--steps", type=int, default=None,
                    help="steps per benchmark (default: a size per benchmark; agents: "
                         f"{AGENT_STEPS:,}, one paper run)")
     p.add_argument("--agents", default=None, metavar="A,B",
-                   help="time only these agents (comma-separated: brownian, N7, N3+N7+N23, ...); "
-                        f"default: the game, its env door and {', '.join(DEFAULT_AGENTS)}")
+                   help="the agents to time (comma-separated: brownian, N7, N3+N7+N23, ...; "
+                        f"'none' for no agent rows); default: {', '.join(DEFAULT_AGENTS)}")
+    p.add_argument("--no-game", action="store_true",
+                   help="leave out the rows of the game alone and of its env doors")
     p.set_defaults(func=main)
 
 
@@ -198,4 +207,4 @@ def _child_main(argv: list[str]) -> int:
 if __name__ == "__main__":
     if len(sys.argv) >= 2 and sys.argv[1] == "--child":
         sys.exit(_child_main(sys.argv[2:]))
-    sys.exit("usage: horde bench [--json] [--agents A,B] [--steps T]")
+    sys.exit("usage: horde bench [--json] [--agents A,B|none] [--no-game] [--steps T]")
