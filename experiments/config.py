@@ -28,7 +28,7 @@ else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
-# ("N7", "N3+N7+N23"); neorl-method.md, "The experiments".
+# ("N7", "N3+N7+N23"); docs/method.md, "The experiments".
 _AGENT_RE = re.compile(r"^(brownian|N[1-9]\d*(\+N[1-9]\d*)*)$")
 SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 
@@ -48,7 +48,7 @@ class RunParameters:
     """
 
     alpha: float = 0.1
-    """Learning rate of every OVF learner (neorl-method.md default 0.1)."""
+    """Learning rate of every OVF learner (docs/method.md default 0.1)."""
     gamma: float = 0.9
     """Discount of every learner (default 0.9)."""
     terminate: bool = True
@@ -139,7 +139,7 @@ class ExperimentConfig(RunParameters):
 EXTENT_FIELDS = ("name", "agents", "runs")
 
 PRESETS: dict[str, ExperimentConfig] = {
-    # Experiment 1 (neorl-method.md): single resolutions against Brownian motion.
+    # Experiment 1 (docs/method.md): single resolutions against Brownian motion.
     "single-res": ExperimentConfig(
         name="single-res", agents=("brownian", "N10", "N30", "N50", "N70", "N90")),
     # Experiment 2: three single layers and their multi-resolution union.
@@ -362,7 +362,7 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         raise ValueError(f"one step could pay up to {worst:g} (num_creeps * |capture reward| + "
                          f"|reward_win|): more than int8 holds (127)")
     if cfg.noop:
-        raise ValueError("noop=True: the agents use the four thrusts only (neorl-method.md); "
+        raise ValueError("noop=True: the agents use the four thrusts only (docs/method.md); "
                          "runs need noop=false")
     # The game's and the agent's own checks, so nothing fails later inside a worker.
     rc = cfg.run_config(cfg.agents[0])

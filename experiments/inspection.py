@@ -358,7 +358,7 @@ def superposed_field(agent, eois, resolution: int | None = None) -> Field:
     """Q_tot for EoIs ``eois`` (rows (x, y, w), or strings "X,Y,W"), per map and combined.
 
     The per-map arrays are the maps' scaled contributions, so their sum, sampled
-    at any point, is the agent's Q_tot there (neorl-method.md, "Arbiter").
+    at any point, is the agent's Q_tot there (docs/method.md, "The arbiter").
     """
     agent = _agent(agent)
     e = _eoi_array(eois, agent.extent)

@@ -5,7 +5,7 @@ arrays, action, random generator). The state is two float64 arrays that any call
 can read, copy and set — ``player[4]`` and ``creeps[C, 7]`` — and the only source
 of randomness is the ``numpy.random.Generator`` handed in. The Gymnasium env, the
 PettingZoo env and the agents' fast loop all call these same kernels, so no rule
-is written twice. Every rule follows ../shared/waterworld-rules.md, which records
+is written twice. Every rule follows docs/waterworld-rules.md, which records
 how PLE executes the game; PLE's quirks are reproduced on purpose and marked.
 
 State layout (pixels, pixels per second):

@@ -74,7 +74,7 @@ class WaterWorldEnv(gym.Env):
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
 
-    Version history: v0 — first release, PLE's rules per waterworld-rules.md.
+    Version history: v0 — first release, PLE's rules per docs/waterworld-rules.md.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}

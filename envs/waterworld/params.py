@@ -1,6 +1,6 @@
 """Fixed parameters of one WaterWorld game: a frozen dataclass, validated on construction.
 
-The defaults are the paper's setting (waterworld-rules.md, "the paper's setting"):
+The defaults are the paper's setting (docs/waterworld-rules.md, "The paper's setting"):
 a 250 x 250 board at a fixed 50 steps per second, 8 creeps, rewards +1 / -1 / +5 and
 the four thrust actions. Everything that changes while playing lives in the state
 arrays of :mod:`envs.waterworld.core`; nothing here ever changes.

@@ -181,7 +181,7 @@ def test_bad_action_is_refused_with_the_valid_range():
     env5.step(4)
 
 
-# PLE's own counts per 10,000 steps (waterworld-rules.md), mean and standard error.
+# PLE's own counts per 10,000 steps (docs/waterworld-rules.md), mean and standard error.
 PLE = {"good": (189.6, 2.7), "bad": (184.1, 3.4), "resets": (0.64, 0.16)}
 
 

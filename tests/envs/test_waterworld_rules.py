@@ -1,4 +1,4 @@
-"""One or more tests per rule of waterworld-rules.md, on the compiled kernels themselves."""
+"""One or more tests per rule of docs/waterworld-rules.md, on the compiled kernels themselves."""
 import math
 
 import numpy as np

@@ -8,7 +8,7 @@ from horde.nres import MapSet
 
 
 class ScalarQLearner:
-    """One learner, written as plainly as possible (neorl-method.md, "Learners").
+    """One learner, written as plainly as possible (docs/method.md, "Learners: one per cell").
 
     Q: float32[S, 4]; cumulant c = [s' == target]; all arithmetic in float32.
     """
