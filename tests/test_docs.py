@@ -1,0 +1,46 @@
+"""The repository's own documents: what they cite exists in the repository, and examples say what the code does."""
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+SOURCES = [p for d in ("horde", "envs", "experiments", "tests") for p in (ROOT / d).rglob("*.py")]
+
+
+def test_nothing_cites_files_outside_the_repository():
+    outside = "../" + "shared"  # spelt apart, so that this file passes its own test
+    for p in DOCS + SOURCES:
+        assert outside not in p.read_text(encoding="utf-8"), p
+
+
+def test_relative_links_of_the_docs_resolve():
+    for p in DOCS:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", p.read_text(encoding="utf-8")):
+            if "://" in target:
+                continue
+            assert (p.parent / target).exists(), f"{p.name} links to missing {target}"
+
+
+def test_method_and_rules_are_in_the_repository_and_cited():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for doc in ("docs/method.md", "docs/waterworld-rules.md"):
+        assert (ROOT / doc).stat().st_size > 3000 and f"]({doc})" in readme
+    core = (ROOT / "envs" / "waterworld" / "core.py").read_text(encoding="utf-8")
+    assert "docs/waterworld-rules.md" in core
+
+
+def test_readme_learner_example_names_the_same_learner():
+    from horde.nres import MapSet
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(r'--learner "(N\d+\[\d+,\d+\])"\s+# or (learner_\d+)', readme)
+    assert m, "README's inspect example is gone"
+    assert MapSet((3, 7, 23), (226.0, 226.0)).learner_name(m.group(1)) == m.group(2)
+
+
+def test_readme_says_how_learners_are_paid_and_lists_the_pettingzoo_command():
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").replace("#", " ").split())
+    assert "when the body enters its cell" not in readme  # it is paid while it stays, too
+    assert "paid 1.0 on every step its cell holds the body after the move" in readme
+    for words in ("horde pettingzoo", "--check", "--bench", "--agents none"):
+        assert words in readme
