@@ -52,7 +52,7 @@ class RunParameters:
     gamma: float = 0.9
     """Discount of every learner (default 0.9)."""
     terminate: bool = True
-    """Horde-style termination: a learner's episode ends when the agent enters its cell."""
+    """Horde-style termination: a learner's episode ends on every step whose move ends in its cell."""
     scale: str = "area"
     """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0

@@ -138,7 +138,7 @@ class LearnerView:
     n: int
     """Resolution of the learner's map."""
     target: tuple[int, int]
-    """(row, col) of the learner's own cell (its cumulant is 1 on arriving there)."""
+    """(row, col) of the learner's own cell (its cumulant is 1 on every step the move ends there)."""
     value: np.ndarray
     """float32[N, N]: V_k(s) = max_a Q_k(s, a)."""
     greedy: np.ndarray
