@@ -170,6 +170,8 @@ def check_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
     import socket
     import subprocess
 
+    if address == "local":  # a new local instance: nothing to join
+        return
     hint = "start one (`ray start --head`) or drop --address to run on a fresh local instance"
     hp = _host_port(address)
     t0 = time.monotonic()
