@@ -2,7 +2,7 @@
 
 A neoRL agent is a multi-agent system (Leikanger 2021): one learner per cell of every
 NRES map, each with its own reward signal (the place-cell cumulant ``c_k = [s' == k]``,
-neorl-method.md), and an arbiter whose thrust moves the one body in WaterWorld. This
+docs/method.md), and an arbiter whose thrust moves the one body in WaterWorld. This
 module exposes exactly that to PettingZoo-speaking code. One idea: the env is a thin
 door onto the compiled kernels — each ``step`` plays one compiled game step
 (``envs.waterworld.core.env_step``, the Gymnasium env's kernel) and looks the body up

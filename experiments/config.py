@@ -47,11 +47,11 @@ class RunParameters:
     """
 
     alpha: float = 0.1
-    """Learning rate of every OVF learner (neorl-method.md default 0.1)."""
+    """Learning rate of every OVF learner (docs/method.md default 0.1)."""
     gamma: float = 0.9
     """Discount of every learner (default 0.9)."""
     terminate: bool = True
-    """Horde-style termination: a learner's episode ends when the agent enters its cell."""
+    """Horde-style termination: a learner's episode ends on every step whose move ends in its cell."""
     scale: str = "area"
     """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0
@@ -140,7 +140,7 @@ class ExperimentConfig(RunParameters):
 EXTENT_FIELDS = ("name", "agents", "runs")
 
 PRESETS: dict[str, ExperimentConfig] = {
-    # Experiment 1 (neorl-method.md): single resolutions against Brownian motion.
+    # Experiment 1 (docs/method.md): single resolutions against Brownian motion.
     "single-res": ExperimentConfig(
         name="single-res", agents=("brownian", "N10", "N30", "N50", "N70", "N90")),
     # Experiment 2: three single layers and their multi-resolution union.
@@ -376,7 +376,7 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         raise ValueError(f"one step could pay up to {worst:g} (num_creeps * |capture reward| + "
                          f"|reward_win|): more than int8 holds (127)")
     if cfg.noop:
-        raise ValueError("noop=True: the agents use the four thrusts only (neorl-method.md); "
+        raise ValueError("noop=True: the agents use the four thrusts only (docs/method.md); "
                          "runs need noop=false")
     # The game's and the agent's own checks, so nothing fails later inside a worker.
     rc = cfg.run_config(cfg.agents[0])
