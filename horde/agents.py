@@ -68,7 +68,7 @@ class AgentConfig:
     gamma: float = 0.9
     """Discount γ of every learner, in [0, 1]."""
     terminate: bool = True
-    """Horde-style termination: a learner's episode ends when the agent enters its cell."""
+    """Horde-style termination: a learner's episode ends on every step whose move ends in its cell."""
     scale: str = "area"
     """Weight of a map in Q_tot: ``area`` (N², the paper), ``n`` (N) or ``one`` (1)."""
     epsilon: float = 0.0

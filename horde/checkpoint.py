@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
+import secrets
 import zipfile
 import zlib
 from pathlib import Path
@@ -35,6 +35,19 @@ _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 G
 
 class CheckpointError(ValueError):
     """A file that is not a valid horde checkpoint (truncated, corrupt, foreign, newer)."""
+
+
+def _create_temp(directory: Path, prefix: str, suffix: str) -> tuple[int, str]:
+    """Like ``tempfile.mkstemp``, but created 0o666 minus the umask (as ``open()`` creates
+    files): mkstemp's 0o600 would survive the rename, unreadable to collaborators."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        name = str(directory / f"{prefix}{secrets.token_hex(4)}{suffix}")
+        try:
+            return os.open(name, flags, 0o666), name
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no unused temporary name {prefix}*{suffix} in {directory}")
 
 
 def _crc32(a: np.ndarray) -> int:
@@ -81,7 +94,7 @@ def save(agent, path, overwrite: bool = False) -> Path:
     meta["tables_crc32"] = _crc32(q)
     text = json.dumps(meta, sort_keys=True)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    fd, tmp = _create_temp(path.parent, path.name + ".", ".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
             # A file object keeps np.savez from appending ".npz"; uncompressed, so
@@ -98,6 +111,9 @@ def save(agent, path, overwrite: bool = False) -> Path:
 
 
 def _read(path: Path):
+    if not zipfile.is_zipfile(path):  # np.load would take other bytes for a pickle
+        raise CheckpointError(f"{path}: not a horde checkpoint (not an .npz archive: another kind "
+                              "of file, or a truncated or corrupt one)")
     try:
         with np.load(path, allow_pickle=False) as z:
             names = set(z.files)

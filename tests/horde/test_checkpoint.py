@@ -104,3 +104,26 @@ def test_refuses_truncated_corrupt_and_foreign(trained, tmp_path):
     np.savez(tmp_path / "pickle.npz", tables=np.array([object()]), metadata=np.array("{}"))
     _refused(tmp_path / "pickle.npz")
     assert issubclass(CheckpointError, ValueError)
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_saved_checkpoint_follows_the_umask(tmp_path, umask, mode):
+    import os
+    import stat
+
+    from horde.agents import NeoRLAgent
+
+    old = os.umask(umask)
+    try:
+        p = save(NeoRLAgent((3,), seed=0), tmp_path / "a.npz")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(p.stat().st_mode) == mode
+
+
+def test_a_png_is_not_a_horde_checkpoint(tmp_path):
+    png = tmp_path / "f.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    with pytest.raises(CheckpointError, match="not a horde checkpoint") as e:
+        load(png)
+    assert "pickle" not in str(e.value)
