@@ -157,12 +157,13 @@ class WaterWorldHordeEnv(ParallelEnv):
     def __init__(self, resolutions=(3, 7, 23), max_cycles: int | None = 150_000,
                  render_mode: str | None = None, ending: str | Ending = Ending.CONTINUING,
                  render_grid: int | str | None = None, width: int = 250, height: int = 250,
-                 num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
+                 num_creeps: int = 8, fps: float = 50, reward_good: float = 1.0,
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
-                 params: GameParams | None = None) -> None:
+                 params: GameParams | None = None, frame_skip: int = 1) -> None:
         self.params = params = game_params_from(
             params, width=width, height=height, num_creeps=num_creeps, fps=fps,
-            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
+            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop,
+            frame_skip=frame_skip)
         self.ending = Ending.parse(ending)
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode

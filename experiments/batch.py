@@ -75,7 +75,8 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
             # save() itself writes to a temp name and renames (atomic); a retried task overwrites.
             ckpt.save(result.agent, store.agent_path(out_dir, agent, run), overwrite=True)
         store.write_run(out_dir, agent, run, reward=reward, good=int(result.good), bad=int(result.bad),
-                        resets=int(result.resets), seed=seed, seconds=float(result.seconds))
+                        resets=int(result.resets), seed=seed, seconds=float(result.seconds),
+                        frames=int(result.frames))
     d = store.load_run(store.run_path(out_dir, agent, run))
     return {"agent": agent, "run": run, "total": int(d["reward"].sum(dtype=np.int64)),
             "seconds": float(d["seconds"]), "good": int(d["good"]), "bad": int(d["bad"])}

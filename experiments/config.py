@@ -15,6 +15,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import inspect
+import math
 import re
 import sys
 import typing
@@ -35,8 +36,9 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
 # (horde.agents.AgentConfig), by their names in those classes.
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
-               "reward_win", "noop")
-AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon")
+               "reward_win", "noop", "frame_skip")
+AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "learn_on")
+LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 
 
 @dataclass(frozen=True)
@@ -57,14 +59,18 @@ class RunParameters:
     """Weight of a map of resolution N in the superposition: ``area`` = N² (the paper), ``n`` = N, ``one`` = 1."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
+    learn_on: str = "step"
+    """When a map's learners learn: ``step`` (every step, default) or ``cell_change`` (only when the body's cell in that map changed)."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
     height: int = 250
     """Board height in pixels (250)."""
     num_creeps: int = 8
     """Creeps on the board (8)."""
-    fps: int = 50
-    """Frames per second; the time step is 1/fps seconds (50)."""
+    fps: float = 50.0
+    """Frames per second of game time, a real number; a frame is dt = 1/fps seconds (50; 41.667 is dt = 24 ms)."""
+    frame_skip: int = 1
+    """Frames per decision (PLE's frame_skip): the thrust is held for k frames, rewards summed; a win ends it early (1)."""
     reward_good: float = 1.0
     """Reward for catching a GOOD creep (+1)."""
     reward_bad: float = -1.0
@@ -87,7 +93,7 @@ class RunConfig(RunParameters):
     agent: str = "N7"
     """Agent name: ``brownian``, ``N<k>`` or a ``+``-joined set of maps (``N3+N7+N23``)."""
     steps: int = 150_000
-    """Time steps of the run (one action, one game step each)."""
+    """Time steps of the run: decisions, one action each (``frame_skip`` frames each)."""
 
     def game_params(self):
         """The game's ``envs.waterworld.params.GameParams`` for this run."""
@@ -346,7 +352,9 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("width", cfg.width >= 8, "must be >= 8 pixels"),
         ("height", cfg.height >= 8, "must be >= 8 pixels"),
         ("num_creeps", cfg.num_creeps >= 1, "must be >= 1"),
-        ("fps", cfg.fps >= 1, "must be >= 1"),
+        ("fps", math.isfinite(cfg.fps) and cfg.fps > 0, "must be a number > 0 (frames per second)"),
+        ("frame_skip", cfg.frame_skip >= 1, "must be an integer >= 1 (frames per decision)"),
+        ("learn_on", cfg.learn_on in LEARN_ON, f"must be one of {', '.join(LEARN_ON)}"),
     ]
     for key, ok, allowed in checks:
         if not ok:
@@ -357,10 +365,11 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         if v != int(v):
             raise ValueError(f"{key}={v!r}: rewards are stored as int8 per step, "
                              f"so they must be integers")
-    worst = cfg.num_creeps * max(abs(cfg.reward_good), abs(cfg.reward_bad)) + abs(cfg.reward_win)
+    worst = (cfg.frame_skip * cfg.num_creeps * max(abs(cfg.reward_good), abs(cfg.reward_bad))
+             + abs(cfg.reward_win))
     if worst > 127:
-        raise ValueError(f"one step could pay up to {worst:g} (num_creeps * |capture reward| + "
-                         f"|reward_win|): more than int8 holds (127)")
+        raise ValueError(f"one step could pay up to {worst:g} (frame_skip * num_creeps * |capture "
+                         f"reward| + |reward_win|): more than int8 holds (127)")
     if cfg.noop:
         raise ValueError("noop=True: the agents use the four thrusts only (neorl-method.md); "
                          "runs need noop=false")
@@ -380,12 +389,17 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
 
 def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
                  ignore: tuple[str, ...] = EXTENT_FIELDS) -> list[str]:
-    """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines."""
+    """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines.
+
+    A field missing on one side reads as its default: results written before the
+    field existed (frame_skip, learn_on) were made with the default.
+    """
+    defaults = {f.name: f.default for f in fields(ExperimentConfig)}
     out = []
     for k in sorted(set(old) | set(new)):
         if k in ignore:
             continue
-        a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
+        a, b = old.get(k, defaults.get(k, "<missing>")), new.get(k, defaults.get(k, "<missing>"))
         if isinstance(a, list):
             a = tuple(a)
         if isinstance(b, list):

@@ -112,7 +112,8 @@ class HordePolicy:
         self.agent = NeoRLAgent(config.resolutions, alpha=config.alpha, gamma=config.gamma,
                                 terminate=config.terminate, scale=config.scale,
                                 epsilon=config.epsilon, extent=p.extent, seed=seed, rng=rng,
-                                eoi_weights=(p.reward_good, p.reward_bad))
+                                eoi_weights=(p.reward_good, p.reward_bad),
+                                learn_on=config.learn_on)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
@@ -194,6 +195,10 @@ class HordePolicy:
         else:
             transitions = None
             s_t = s_next
+        if learnt and self.config.learn_on == "cell_change":
+            # learn_on="cell_change": a learner learns only when its map's cell changed
+            moved = self._s != s_t
+            transitions = moved if transitions is None else transitions & moved
         if learnt:
             c_t = np.fromiter(self._get(rewards), np.float32, len(self.learner_names))
             a = self.agent

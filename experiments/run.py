@@ -3,7 +3,7 @@
 ``run(game_params, agent_config, steps, seed)`` is a picklable pure function
 of its arguments (docs/contracts.md): it builds the game state and the agent,
 then hands everything to one numba loop that composes the game's kernels
-(``envs.waterworld.core.game_step`` / ``deal_board``) with the agent's
+(``envs.waterworld.core.decide`` / ``deal_board``) with the agent's
 (``horde.arbiter.act``, ``horde.learners.learn_from_positions``,
 ``horde.arbiter.random_action``).  These are the very functions the
 Gymnasium env and ``NeoRLAgent.act`` / ``learn`` call one step at a time, with
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
+from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, decide
 from envs.waterworld.params import GameParams
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
@@ -47,6 +47,9 @@ class RunResult:
     """Wall time of the compiled loop (compilation excluded)."""
     agent: object | None = None
     """The trained agent when ``keep_agent=True``, else None."""
+    frames: int = 0
+    """Game frames played: ``steps`` decisions × ``frame_skip``, less the early ends (a win or
+    dead board ends a decision); the run's game time is ``frames / fps`` seconds."""
 
 
 @njit(cache=True, inline="always")
@@ -66,20 +69,22 @@ def _build_run_loop(salt):
     @njit(cache=True, **NO_REFCOUNT)
     def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, qoff, ns, ex, ey,
                  scales, epsilon, alpha, gamma, terminate, w_good, w_bad, eois, s_tm1, s_t, y, qtot,
-                 rewards):
-        """Play ``steps`` steps; returns (good, bad, resets, transitions).
+                 rewards, only_on_change):
+        """Play ``steps`` decisions; returns (good, bad, resets, transitions, frames).
 
         kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
         (dealt already); brownian: bool (then the table arguments are unused);
         q: float32[total], qoff: int64[M + 1], ns: int64[M], scales: float64[M];
         alpha, gamma: float32; eois: float64[C, 3], s_tm1, s_t: int64[M],
-        y: float32[max N²], qtot: float64[4] scratch; rewards: int8[steps] out.
+        y: float32[max N²], qtot: float64[4] scratch; rewards: int8[steps] out;
+        only_on_change: bool, the agent's ``learn_on="cell_change"``.
         """
         salt  # cache key (horde._jit): recompile when a kernel inlined here changes
         good = 0
         bad = 0
         resets = 0
         transitions = 0
+        frames = 0
         for t in range(steps):
             if brownian:
                 a = random_action(agent_rng)
@@ -88,20 +93,21 @@ def _build_run_loop(salt):
                 # writes s_tm1: the agent's cells before the move
                 a = act(q, qoff, ns, ex, ey, player[0], player[1], eois, scales, epsilon, agent_rng,
                         s_tm1, qtot)
-            reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
+            reward, g, b, status, f = decide(kp, player, creeps, a, game_rng)
+            frames += f
             if status != DEAD_BOARD:
                 transitions += 1
                 if not brownian:
                     # s' is the post-move position, before any new deal (neorl-method.md)
                     learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a, player[0], player[1], s_t,
-                                         alpha, gamma, terminate, y)
+                                         alpha, gamma, terminate, y, only_on_change)
             if status != PLAY_ON:
                 resets += 1
                 deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
             rewards[t] = np.int8(reward)
             good += g
             bad += b
-        return good, bad, resets, transitions
+        return good, bad, resets, transitions, frames
 
     return run_loop
 
@@ -114,10 +120,11 @@ def _check_int8_rewards(p: GameParams) -> None:
     vals = (p.reward_good, p.reward_bad, p.reward_win)
     if any(float(v) != int(v) for v in vals):
         raise ValueError(f"run() records rewards as int8: rewards must be integers, got {vals}")
-    worst = p.num_creeps * max(abs(p.reward_good), abs(p.reward_bad)) + abs(p.reward_win)
+    worst = (p.frame_skip * p.num_creeps * max(abs(p.reward_good), abs(p.reward_bad))
+             + abs(p.reward_win))
     if worst > 127:
         raise ValueError(f"run() records rewards as int8: one step could pay up to {worst} "
-                         "(num_creeps * |capture reward| + |win|), more than 127")
+                         "(frame_skip * num_creeps * |capture reward| + |win|), more than 127")
 
 
 def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
@@ -159,22 +166,24 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         s_t = np.zeros(0, dtype=np.int64)
         y = np.zeros(1, dtype=np.float32)
         alpha, gamma, terminate, epsilon = np.float32(0.1), np.float32(0.9), True, 0.0
+        only_on_change = False
     else:
         brownian = False
         q, qoff, ns, scales = agent.q, agent.qoff, agent.ns, agent.scales
         s_tm1, s_t, y = agent._s, agent._s_t, agent._y
         alpha, gamma = agent.alpha32, agent.gamma32
         terminate, epsilon = agent.config.terminate, float(agent.config.epsilon)
+        only_on_change = agent.config.learn_on == "cell_change"
     rewards = np.zeros(steps, dtype=np.int8)
 
     args = (kp, player, creeps, game_rng)
     rest = (brownian, agent.rng, q, qoff, ns, ex, ey, scales, epsilon, alpha, gamma, terminate,
             float(game_params.reward_good), float(game_params.reward_bad), eois, s_tm1, s_t, y,
             qtot)
-    run_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
+    run_loop(*args, 0, *rest, rewards, only_on_change)  # zero steps: loads / compiles, draws nothing
     t0 = time.perf_counter()
-    good, bad, resets, transitions = run_loop(*args, steps, *rest, rewards)
+    good, bad, resets, transitions, frames = run_loop(*args, steps, *rest, rewards, only_on_change)
     seconds = time.perf_counter() - t0
     agent.steps += int(transitions)
     return RunResult(reward=rewards, good=int(good), bad=int(bad), resets=int(resets),
-                     seconds=seconds, agent=agent if keep_agent else None)
+                     seconds=seconds, agent=agent if keep_agent else None, frames=int(frames))

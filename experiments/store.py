@@ -3,7 +3,7 @@
 Layout of a results directory OUT::
 
     OUT/manifest.json                 full ExperimentConfig + code version
-    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, ...
+    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, frames, ...
     OUT/<agent>/run_<i>.agent.npz     the trained agent (only with --checkpoint; horde.checkpoint)
 
 The idea: a run's file appears all at once or not at all (written to a temp
@@ -67,8 +67,12 @@ def atomic_path(final: str | Path, suffix: str = ".npz") -> Iterator[Path]:
 
 
 def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good: int, bad: int,
-              resets: int, seed: int, seconds: float) -> Path:
-    """Write one run's results atomically; returns the final path."""
+              resets: int, seed: int, seconds: float, frames: int | None = None) -> Path:
+    """Write one run's results atomically; returns the final path.
+
+    ``frames``: game frames played (steps × frame_skip less early ends); files
+    written before it existed lack it (then it is ``steps``: frame_skip was 1).
+    """
     reward = np.asarray(reward)
     if reward.dtype != np.int8 or reward.ndim != 1:
         raise ValueError(f"reward must be int8[steps], got {reward.dtype}{list(reward.shape)}")
@@ -79,7 +83,8 @@ def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good
                 fh, reward=reward, good=np.int64(good), bad=np.int64(bad), resets=np.int64(resets),
                 seed=np.int64(seed), seconds=np.float64(seconds), run=np.int64(run),
                 agent=np.str_(agent), steps=np.int64(reward.shape[0]),
-                format_version=np.int64(FORMAT_VERSION))
+                format_version=np.int64(FORMAT_VERSION),
+                **({} if frames is None else {"frames": np.int64(frames)}))
     return path
 
 

@@ -16,6 +16,7 @@ on the grid.  Observation layout (docs/contracts.md): float64
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import asdict, dataclass, fields
 
@@ -26,6 +27,23 @@ from horde.arbiter import Scale
 from horde.nres import MapSet, cells_of, parse_map_name, parse_resolutions
 
 BROWNIAN = "brownian"
+
+
+class LearnOn(str, enum.Enum):
+    """When a map's learners learn."""
+
+    STEP = "step"
+    """Every step with a body transition (neorl-method.md; the default)."""
+    CELL_CHANGE = "cell_change"
+    """Only on steps where the body's cell in that map changed (an event-driven horde)."""
+
+    @classmethod
+    def parse(cls, value) -> "LearnOn":
+        try:
+            return cls(value)
+        except ValueError:
+            raise ValueError(f"learn_on={value!r}: must be one of "
+                             f"{', '.join(repr(e.value) for e in cls)}") from None
 
 
 def agent_generator(seed) -> np.random.Generator:
@@ -69,6 +87,8 @@ class AgentConfig:
     """Weight of a map in Q_tot: ``area`` (N², the paper), ``n`` (N) or ``one`` (1)."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
+    learn_on: str = "step"
+    """``step`` (every transition) or ``cell_change`` (a map learns only when its cell changed)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -94,6 +114,10 @@ class AgentConfig:
         except ValueError as exc:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "scale", sc.value)
+        try:
+            object.__setattr__(self, "learn_on", LearnOn.parse(self.learn_on).value)
+        except ValueError as exc:
+            raise ValueError(f"AgentConfig.{exc}") from None
 
     @property
     def is_brownian(self) -> bool:
@@ -165,10 +189,11 @@ class NeoRLAgent:
     def __init__(self, resolutions=(3, 7, 23), alpha=0.1, gamma=0.9, terminate=True,
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
                  rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
-                 tables: np.ndarray | None = None):
+                 tables: np.ndarray | None = None, learn_on="step"):
         self.mapset = MapSet(resolutions, extent)
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
-                                  terminate=terminate, scale=scale, epsilon=epsilon)
+                                  terminate=terminate, scale=scale, epsilon=epsilon,
+                                  learn_on=learn_on)
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
         self.ns = self.mapset.ns
@@ -333,7 +358,7 @@ class NeoRLAgent:
         cells_of(float(obs[0]), float(obs[1]), self.ns, ex, ey, self._s)
         learners.learn_from_positions(self.q, self.qoff, self.ns, ex, ey, self._s, a, x_t, y_t,
                                       self._s_t, self.alpha32, self.gamma32, self.config.terminate,
-                                      self._y)
+                                      self._y, self.config.learn_on == LearnOn.CELL_CHANGE)
         self.steps += 1
         return True
 
@@ -348,4 +373,4 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
         return BrownianAgent(seed=seed)
     return NeoRLAgent(config.resolutions, alpha=config.alpha, gamma=config.gamma,
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
-                      extent=extent, seed=seed, eoi_weights=eoi_weights)
+                      extent=extent, seed=seed, eoi_weights=eoi_weights, learn_on=config.learn_on)

@@ -171,6 +171,6 @@ def load(path):
         agent = NeoRLAgent(maps, alpha=config.alpha, gamma=config.gamma,
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
-                           eoi_weights=weights, tables=tables)
+                           eoi_weights=weights, tables=tables, learn_on=config.learn_on)
     agent.steps = steps
     return agent

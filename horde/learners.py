@@ -129,15 +129,18 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y
 
 
 @njit(cache=True, inline="always")
-def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y):
+def learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y, only_on_change=False):
     """Update every learner of every map from one body transition.
 
     q: float32[total] flat tables; qoff: int64[M + 1]; ns: int64[M];
     s_tm1, s_t: int64[M] the agent's cells in each map before / after;
     a_tm1: int64 thrust; alpha, gamma: float32; terminate: bool;
-    y: float32[>= max N²] scratch.
+    y: float32[>= max N²] scratch; only_on_change: bool, ``learn_on="cell_change"``
+    (an event-driven learner): a map whose cell did not change learns nothing.
     """
     for m in range(ns.shape[0]):
+        if only_on_change and s_tm1[m] == s_t[m]:
+            continue
         n = ns[m]
         update_map(q, qoff[m], n * n, s_tm1[m], a_tm1, s_t[m], alpha, gamma, terminate, y)
 
@@ -167,14 +170,14 @@ def learn_learners(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamm
 def _build_learn_from_positions(salt):
     @njit(cache=True, inline="always")
     def learn_from_positions(q, qoff, ns, ex, ey, s_tm1, a_tm1, x_t, y_t, s_t, alpha, gamma,
-                             terminate, y):
+                             terminate, y, only_on_change=False):
         """learn_maps with s_t computed from the post-move position (x_t, y_t).
 
         s_t: int64[M] is written (the new cells) so the caller can reuse them.
         """
         salt  # cache key (horde._jit): recompile when nres changes
         cells_of(x_t, y_t, ns, ex, ey, s_t)
-        learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y)
+        learn_maps(q, qoff, ns, s_tm1, a_tm1, s_t, alpha, gamma, terminate, y, only_on_change)
 
     return learn_from_positions
 

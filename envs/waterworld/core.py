@@ -26,15 +26,15 @@ import math
 import numpy as np
 from numba import njit
 
-from .params import (KP_DT, KP_HEIGHT, KP_R_BAD, KP_R_GOOD, KP_R_WIN, KP_RADIUS, KP_V0,
-                     KP_WIDTH)
+from .params import (KP_DT, KP_FRAME_SKIP, KP_HEIGHT, KP_R_BAD, KP_R_GOOD, KP_R_WIN, KP_RADIUS,
+                     KP_V0, KP_WIDTH)
 
 # Column of each creep attribute in ``creeps[C, 7]``.
 CX, CY, CDX, CDY, CSPEED, CJITTER, CKIND = range(7)
 CREEP_FIELDS = ("x", "y", "dir_x", "dir_y", "speed", "jitter", "kind")
 GOOD, BAD = 1.0, -1.0
 
-# Status returned by ``game_step``.
+# Status returned by ``game_step`` (one frame) and ``decide`` (one decision).
 PLAY_ON = 0
 """The step was played and the board goes on."""
 WON = 1
@@ -235,9 +235,41 @@ def game_step(kp, player, creeps, action, rng):
 
 
 @njit(cache=True, inline="always")
+def decide(kp, player, creeps, action, rng):
+    """One decision: ``action`` held for ``kp[KP_FRAME_SKIP]`` = k frames (PLE's ``frame_skip``).
+
+    Returns ``(reward, n_good, n_bad, status, frames)``: the frames' rewards and
+    captures summed, the status of the last frame played, and the frames played. A
+    win or a dead board ends the decision at that frame (PLE pays nothing for the
+    frames after its game is over, and the paper's script then resets the board), so
+    the learners' transition runs from the cell before the decision to the cell after
+    its last frame. A dead board can only be met on the first frame (a board left
+    without GOOD creeps by a frame is a win), and plays no frame: no game time passes.
+    With k = 1 this is ``game_step`` exactly (the same operations, the same draws).
+    """
+    k = int(kp[KP_FRAME_SKIP])
+    reward = 0.0
+    n_good = 0
+    n_bad = 0
+    status = PLAY_ON
+    frames = 0
+    for _ in range(k):
+        r, g, b, status = game_step(kp, player, creeps, action, rng)
+        if status == DEAD_BOARD:
+            break
+        frames += 1
+        reward += r
+        n_good += g
+        n_bad += b
+        if status != PLAY_ON:
+            break
+    return reward, n_good, n_bad, status, frames
+
+
+@njit(cache=True, inline="always")
 def advance(kp, player, creeps, action, rng):
-    """``game_step`` and, when the board is over, a fresh deal (the paper's restart)."""
-    reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
+    """``decide`` and, when the board is over, a fresh deal (the paper's restart)."""
+    reward, n_good, n_bad, status, _ = decide(kp, player, creeps, action, rng)
     if status != PLAY_ON:
         deal_board(kp, player, creeps, rng)
     return reward, n_good, n_bad, status
@@ -255,14 +287,15 @@ def write_observation(player, creeps, out):
 
 
 @njit(cache=True, inline="always")
-def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
-    """One step of the API door, in a single compiled call.
+def env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info):
+    """One decision of the API door (``decide``), in a single compiled call.
 
     ``out_info`` (float64[4]) receives the post-move player x, y (the transition's
-    s', read before any new deal), n_good, n_bad. With ``continuing`` the board is
-    dealt anew after a win or a dead board; otherwise it is left as it ended.
+    s', read after the decision's last frame, before any new deal), n_good, n_bad.
+    With ``continuing`` the board is dealt anew after a win or a dead board;
+    otherwise it is left as it ended. Returns ``(reward, status, frames)``.
     """
-    reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
+    reward, n_good, n_bad, status, frames = decide(kp, player, creeps, action, rng)
     out_info[0] = player[0]
     out_info[1] = player[1]
     out_info[2] = n_good
@@ -270,12 +303,20 @@ def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
     if continuing and status != PLAY_ON:
         deal_board(kp, player, creeps, rng)
     write_observation(player, creeps, out_obs)
+    return reward, status, frames
+
+
+@njit(cache=True, inline="always")
+def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
+    """``env_decide`` without the frame count: returns ``(reward, status)``."""
+    reward, status, _ = env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info)
     return reward, status
 
 
 @njit(cache=True, inline="always")
 def play_random(kp, player, creeps, steps, rng, num_actions):
-    """Game-only loop under uniformly random actions; returns (good, bad, resets, reward).
+    """Game-only loop of ``steps`` decisions under uniformly random actions; returns
+    (good, bad, resets, reward).
 
     Used for the fidelity test against PLE's figures and for ``horde bench``.
     """

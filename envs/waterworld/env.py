@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
+from .core import DEAD_BOARD, PLAY_ON, deal_board, env_decide, write_observation
 from .params import GameParams
 from .render import BoardView, draw_board
 from .state import WaterWorldState
@@ -65,28 +65,36 @@ class WaterWorldEnv(gym.Env):
     Termination     never (``ending="continuing"``, the paper: the board is dealt
                     anew); ``ending="episodic"``: when no GOOD creep is left (PLE).
     Truncation      none by itself; use ``max_episode_steps`` with ``gymnasium.make``.
+    Frame skip      ``frame_skip=k`` (like the Atari envs' ``frameskip``; PLE's
+                    ``frame_skip``): a step is one decision, its thrust held for k
+                    frames of dt = 1/fps s, their rewards summed; a win or a dead
+                    board ends it early. Default 1: a step is a frame.
     Info            ``captured_good``, ``captured_bad`` (this step), ``board_reset``
                     (the board was dealt anew after this step), ``transition``
                     (the body moved: False only on a board dealt without GOOD
                     creeps), ``player_before_reset`` (float64[2], the post-move
-                    x, y: the learners' s' when the board was reset).
+                    x, y: the learners' s' when the board was reset), ``frames``
+                    (frames this step played: ``frame_skip``, fewer when it ended
+                    early, 0 on a dead board).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window);
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
 
-    Version history: v0 — first release, PLE's rules per waterworld-rules.md.
+    Version history: v0 — first release, PLE's rules per waterworld-rules.md;
+    ``frame_skip`` and a real ``fps`` added later (their defaults change nothing).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
 
     def __init__(self, render_mode: str | None = None, width: int = 250, height: int = 250,
-                 num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
+                 num_creeps: int = 8, fps: float = 50, reward_good: float = 1.0,
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
                  ending: str | Ending = Ending.CONTINUING, grid: int | None = None,
-                 params: GameParams | None = None) -> None:
+                 params: GameParams | None = None, frame_skip: int = 1) -> None:
         self.params = params = game_params_from(
             params, width=width, height=height, num_creeps=num_creeps, fps=fps,
-            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
+            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop,
+            frame_skip=frame_skip)
         self.ending = Ending.parse(ending)
         check_render_mode(render_mode, self.metadata["render_modes"])
         if grid is not None and (isinstance(grid, bool) or not isinstance(grid, (int, np.integer))
@@ -135,8 +143,9 @@ class WaterWorldEnv(gym.Env):
             raise ValueError(f"action must be an integer in [0, {self.action_space.n - 1}], "
                              f"got {action!r}")
         state = self.state
-        reward, status = env_step(self._kp, state.player, state.creeps, int(action),
-                                  self.np_random, self._continuing, self._obs, self._info)
+        reward, status, frames = env_decide(self._kp, state.player, state.creeps, int(action),
+                                            self.np_random, self._continuing, self._obs,
+                                            self._info)
         g, b = int(self._info[2]), int(self._info[3])
         state.steps += 1
         state.good += g
@@ -148,7 +157,7 @@ class WaterWorldEnv(gym.Env):
         self._over = terminated
         info = {"captured_good": g, "captured_bad": b, "board_reset": reset and self._continuing,
                 "transition": status != DEAD_BOARD,
-                "player_before_reset": self._info[:2].copy()}
+                "player_before_reset": self._info[:2].copy(), "frames": int(frames)}
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), float(reward), terminated, False, info

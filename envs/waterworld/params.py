@@ -1,9 +1,12 @@
 """Fixed parameters of one WaterWorld game: a frozen dataclass, validated on construction.
 
 The defaults are the paper's setting (waterworld-rules.md, "the paper's setting"):
-a 250 x 250 board at a fixed 50 steps per second, 8 creeps, rewards +1 / -1 / +5 and
-the four thrust actions. Everything that changes while playing lives in the state
-arrays of :mod:`envs.waterworld.core`; nothing here ever changes.
+a 250 x 250 board at a fixed 50 frames per second, one frame per decision, 8 creeps,
+rewards +1 / -1 / +5 and the four thrust actions. Everything that changes while
+playing lives in the state arrays of :mod:`envs.waterworld.core`; nothing here ever
+changes. ``fps`` (a real number: 41.667 is dt = 24 ms) and ``frame_skip`` (PLE's: one
+decision held for k frames) are the game's clock, candidate causes of the gap to
+the paper (docs/reproduction.md, "Candidate causes, one at a time").
 """
 from __future__ import annotations
 
@@ -13,7 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 # Index of each entry of the float64 vector that the compiled kernels receive.
-KP_WIDTH, KP_HEIGHT, KP_RADIUS, KP_V0, KP_DT, KP_R_GOOD, KP_R_BAD, KP_R_WIN = range(8)
+(KP_WIDTH, KP_HEIGHT, KP_RADIUS, KP_V0, KP_DT, KP_R_GOOD, KP_R_BAD, KP_R_WIN,
+ KP_FRAME_SKIP) = range(9)
+KP_SIZE = 9
+FPS_MAX = 10_000.0
+FRAME_SKIP_MAX = 1000
 
 ACTION_NAMES = ("up", "left", "right", "down", "noop")
 """Action i thrusts as named; 4 (NOOP) exists only with ``noop=True``."""
@@ -43,8 +50,9 @@ class GameParams:
     """Board height H in pixels (the author's script: 250)."""
     num_creeps: int = 8
     """Creeps on the board at any time (the paper: 8)."""
-    fps: int = 50
-    """Steps per simulated second; dt = 1 / fps (the author's script: 50)."""
+    fps: float = 50
+    """Frames per simulated second, a real number; dt = 1 / fps s (the author's script: 50;
+    41.667 is dt = 24 ms, the paper's mean frame time bounded by its wall time)."""
     reward_good: float = 1.0
     """Reward for capturing a GOOD creep (the paper: +1)."""
     reward_bad: float = -1.0
@@ -53,12 +61,20 @@ class GameParams:
     """Bonus when no GOOD creep is left after a step's captures (the paper: +5)."""
     noop: bool = False
     """Offer PLE's NOOP as action 4 (the paper's agent uses the four thrusts only)."""
+    frame_skip: int = 1
+    """Frames per decision, PLE's ``frame_skip``: the thrust is held for k frames and their
+    rewards summed; a win or a dead board ends the decision early (default 1: PLE's and the
+    author's script)."""
 
     def __post_init__(self) -> None:
         _check_int("width", self.width, 32, 4096)
         _check_int("height", self.height, 32, 4096)
         _check_int("num_creeps", self.num_creeps, 1, 100)
-        _check_int("fps", self.fps, 1, 10_000)
+        _check_real("fps", self.fps)
+        if not 0.0 < self.fps <= FPS_MAX:
+            raise ValueError(f"fps must be a number in (0, {FPS_MAX:g}] (frames per second, "
+                             f"dt = 1/fps s), got {self.fps!r}")
+        _check_int("frame_skip", self.frame_skip, 1, FRAME_SKIP_MAX)
         for name in ("reward_good", "reward_bad", "reward_win"):
             _check_real(name, getattr(self, name))
         if not isinstance(self.noop, (bool, np.bool_)):
@@ -76,8 +92,13 @@ class GameParams:
 
     @property
     def dt(self) -> float:
-        """Seconds per step (PLE's fixed-step mode)."""
+        """Seconds per frame (PLE's fixed-step mode)."""
         return 1.0 / self.fps
+
+    @property
+    def decision_seconds(self) -> float:
+        """Game time of one decision that plays all its frames: frame_skip * dt seconds."""
+        return self.frame_skip * self.dt
 
     @property
     def extent(self) -> tuple[float, float]:
@@ -95,8 +116,8 @@ class GameParams:
         return 4 + 3 * self.num_creeps
 
     def kernel_params(self) -> np.ndarray:
-        """float64[8] vector for the compiled kernels (indices ``KP_*``)."""
-        kp = np.empty(8, dtype=np.float64)
+        """float64[KP_SIZE] vector for the compiled kernels (indices ``KP_*``)."""
+        kp = np.empty(KP_SIZE, dtype=np.float64)
         kp[KP_WIDTH] = self.width
         kp[KP_HEIGHT] = self.height
         kp[KP_RADIUS] = self.radius
@@ -105,4 +126,5 @@ class GameParams:
         kp[KP_R_GOOD] = self.reward_good
         kp[KP_R_BAD] = self.reward_bad
         kp[KP_R_WIN] = self.reward_win
+        kp[KP_FRAME_SKIP] = self.frame_skip
         return kp
