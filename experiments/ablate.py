@@ -1,0 +1,704 @@
+"""The ablation: every candidate cause of the gap to the paper, one at a time, then in pairs.
+
+Layout of an ablation directory OUT::
+
+    OUT/ablate.json                       the causes, the shared settings, the pair chosen
+    OUT/<cause>/single-res/, multi-res/   one normal results directory per cause and experiment
+    OUT/ablate-report.md, .json, .png     the table and figure (`horde ablate-report OUT`)
+
+A cause is a text: ``baseline`` (the paper's setting as implemented), one run
+parameter changed (``frame_skip=2``, ``fps=41.667``, ``learn_on=cell_change``,
+``reward_win=0``), an agent transform named in :data:`AGENT_TRANSFORMS`
+(``velocity``: place x velocity maps in place of place maps), or several joined
+by ``+`` (``fps=41.667+learn_on=cell_change``). Each cause is both experiments'
+agents with those changes; the paper's five claims are then checked on them by
+``experiments.report``'s own claim functions, per decision (the paper's time
+steps) and again at equal game time (each cause's runs cut to the baseline's
+game seconds), so that no cause wins by playing longer.
+
+The work is ``horde sweep``'s: each (cause, experiment) is a point handed to
+``sweep.plan`` and all runs of all causes go through one ``batch.dispatch``
+(one Ray task pool, resumable, run i of agent A seeded by (S, A, i) under
+every cause: common random numbers). The pair stage needs the single causes'
+results: it picks the two causes that move most claims and runs their
+combination (a second dispatch), with :data:`EXTRA_COMBINATIONS`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+import time
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from experiments import batch, store, sweep
+from experiments.config import (PRESETS, ExperimentConfig, RunConfig, diff_configs, parse_set,
+                                parse_value, validate)
+
+ABLATE_FILE = "ablate.json"
+REPORT_STEM = "ablate-report"
+FIGURE_NAME = "ablate.png"
+EXPERIMENTS = ("single-res", "multi-res")
+BASELINE = "baseline"
+DEFAULT_RUNS = 20
+CAUSE_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("agent", "steps"))
+
+# The candidate causes (issue 12): (cause, what it tests, in the default list).
+CAUSES: tuple[tuple[str, str, bool], ...] = (
+    ("frame_skip=2", "PLE's frame_skip: one decision held for 2 frames", True),
+    ("frame_skip=3", "one decision held for 3 frames", True),
+    ("fps=41.667", "dt = 24 ms, the paper's mean frame time bound (150,000 steps in under an hour)", True),
+    ("fps=33.333", "dt = 30 ms", True),
+    ("fps=25", "dt = 40 ms", True),
+    ("learn_on=cell_change", "learners learn only when the body's cell in their map changed", True),
+    ("reward_win=0", "no win bonus", True),
+    # Needs place x velocity maps (agents N<n>v3, the modalities issue): once they exist,
+    # switch it on here (True) or pass it in --causes.
+    ("velocity", "place x velocity maps (N<n>v3) in place of place maps (N<n>)", False),
+)
+DEFAULT_CAUSES = tuple(c for c, _, on in CAUSES if on)
+# Combinations run with the pair stage whatever the ranking: the most the paper's own
+# statements allow (frame_skip 1, dt <= 24 ms, the +5 bonus) with the unstated learn_on.
+EXTRA_COMBINATIONS = ("fps=41.667+learn_on=cell_change",)
+
+
+def _velocity_name(agent: str) -> str:
+    return agent if agent == "brownian" else re.sub(r"N(\d+)", r"N\1v3", agent)
+
+
+AGENT_TRANSFORMS: dict[str, Callable[[str], str]] = {"velocity": _velocity_name}
+"""Causes that change the agents rather than a run parameter: agent name -> agent name."""
+
+
+# --------------------------------------------------------------------------- causes
+@dataclass(frozen=True)
+class Cause:
+    """One row of the ablation: run parameters replaced and agent transforms applied."""
+
+    overrides: tuple[tuple[str, Any], ...] = ()
+    transforms: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        """The canonical text, also the directory name: ``fps=41.667+learn_on=cell_change``."""
+        parts = [f"{k}={sweep.format_value(v)}" for k, v in self.overrides] + list(self.transforms)
+        return "+".join(parts) or BASELINE
+
+    @property
+    def keys(self) -> frozenset[str]:
+        return frozenset([k for k, _ in self.overrides] + list(self.transforms))
+
+    def agent(self, name: str) -> str:
+        for t in self.transforms:
+            name = AGENT_TRANSFORMS[t](name)
+        return name
+
+    def combine(self, other: "Cause") -> "Cause":
+        if self.keys & other.keys:
+            raise ValueError(f"causes {self.name} and {other.name} change the same parameter: "
+                             "they cannot be combined")
+        return Cause(self.overrides + other.overrides, self.transforms + other.transforms)
+
+
+def parse_cause(text: str) -> Cause:
+    """``"fps=41.667+learn_on=cell_change"`` -> a Cause; values parsed against the config's types."""
+    if not isinstance(text, str) or not text.strip():
+        raise ValueError(f"cause {text!r}: expected {BASELINE!r}, KEY=VALUE, a transform "
+                         f"({', '.join(AGENT_TRANSFORMS)}) or several joined by '+'")
+    if text.strip() == BASELINE:
+        return Cause()
+    overrides, transforms = [], []
+    for part in (p.strip() for p in text.split("+")):
+        if part in AGENT_TRANSFORMS:
+            if part in transforms:
+                raise ValueError(f"cause {text!r}: {part} given twice")
+            transforms.append(part)
+            continue
+        key, sep, value = part.partition("=")
+        key = key.strip()
+        if not sep or key not in CAUSE_KEYS:
+            raise ValueError(f"cause {text!r}: {part!r} is neither KEY=VALUE with KEY one of "
+                             f"{', '.join(CAUSE_KEYS)} nor a transform ({', '.join(AGENT_TRANSFORMS)})")
+        if any(k == key for k, _ in overrides):
+            raise ValueError(f"cause {text!r}: {key} given twice")
+        v = parse_value(key, value, ExperimentConfig)
+        overrides.append((key, v.lower() if isinstance(v, str) else v))
+    return Cause(tuple(overrides), tuple(transforms))
+
+
+def check_transforms(cause: Cause) -> None:
+    """Refuse a transform whose agents this build does not know, saying so in one line."""
+    from horde.agents import AgentConfig
+
+    for t in cause.transforms:
+        probe = Cause(transforms=(t,)).agent("N7")
+        try:
+            AgentConfig(name=probe)
+        except ValueError as exc:
+            raise ValueError(f"cause {cause.name!r} needs agents such as {probe}, which this build does "
+                             f"not know ({exc}): leave {t!r} out of --causes until those maps exist") from None
+
+
+@dataclass(frozen=True)
+class Point:
+    """One (cause, experiment): a results directory ``OUT/<cause>/<experiment>`` (for ``sweep.plan``)."""
+
+    cause: Cause
+    experiment: str
+    cfg: ExperimentConfig
+
+    @property
+    def name(self) -> str:
+        return f"{self.cause.name}/{self.experiment}"
+
+
+def base_configs(runs: int = DEFAULT_RUNS, steps: int | None = None, seed: int | None = None,
+                 set_items: Sequence[str] | None = None) -> dict[str, ExperimentConfig]:
+    """Each experiment's preset with the ablation's runs, steps, seed and ``--set`` items."""
+    extra = parse_set(list(set_items or []))
+    for k in ("agents", "name"):
+        if k in extra:
+            raise ValueError(f"--set {k}=...: the ablation runs both experiments' own agents")
+    out = {}
+    for e in EXPERIMENTS:
+        cfg = replace(PRESETS[e], runs=runs, **{k: v for k, v in (("steps", steps), ("seed", seed))
+                                                if v is not None}, **extra)
+        out[e] = validate(replace(cfg, scale=cfg.scale.lower()))
+    return out
+
+
+def points_of(causes: Sequence[Cause], bases: Mapping[str, ExperimentConfig]) -> list[Point]:
+    """Every (cause, experiment), each config validated (errors name the cause)."""
+    points = []
+    for c in causes:
+        check_transforms(c)
+        for e, base in bases.items():
+            try:
+                cfg = validate(replace(base, agents=tuple(c.agent(a) for a in base.agents),
+                                       **dict(c.overrides)))
+            except ValueError as exc:
+                raise ValueError(f"cause {c.name}: {exc}") from None
+            points.append(Point(c, e, cfg))
+    return points
+
+
+# --------------------------------------------------------------------------- the Ray job
+def _write_json(path: Path, data: Mapping[str, Any]) -> None:
+    with store.atomic_path(path, suffix=".json") as tmp:
+        tmp.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def read_ablation(out: str | Path) -> dict[str, Any]:
+    return store.read_json(Path(out) / ABLATE_FILE,
+                           f"{out} has no {ABLATE_FILE}: not an ablation directory (made by `horde ablate`)")
+
+
+def _record(out: Path, causes: Sequence[Cause], bases: Mapping[str, ExperimentConfig],
+            pair: str | None = None) -> None:
+    """Write OUT/ablate.json: the union of the causes so far, in order."""
+    old = read_ablation(out) if (out / ABLATE_FILE).is_file() else {}
+    names = list(old.get("causes", []))
+    names += [c.name for c in causes if c.name not in names]
+    data = {"format_version": 1, "kind": "horde ablate", "causes": names,
+            "experiments": {e: b.to_dict() for e, b in bases.items()},
+            "pair": pair if pair is not None else old.get("pair"),
+            "seeds": "common random numbers: run i of agent A uses run_seed(seed, A, i) under every cause",
+            "code_version": store.code_version(),
+            "layout": "OUT/<cause>/<experiment>/ is a results directory (manifest.json, <agent>/run_<i>.npz)"}
+    _write_json(out / ABLATE_FILE, data)
+
+
+def _check_dirs(out: Path, points: Sequence[Point]) -> None:
+    """Refuse before writing anything if a point's directory holds another configuration."""
+    if (out / store.MANIFEST).is_file() or (out / sweep.SWEEP_FILE).is_file():
+        raise ValueError(f"{out} is an experiment or sweep directory, not an ablation: use another --out")
+    for p in points:
+        d = out / p.name
+        if (d / store.MANIFEST).is_file():
+            diffs = diff_configs(store.read_manifest(d).get("config", {}), p.cfg.to_dict())
+            if diffs:
+                raise ValueError(f"{d} holds results of a different configuration: {'; '.join(diffs)}")
+
+
+def run_points(points: Sequence[Point], out: str | Path, bases: Mapping[str, ExperimentConfig], *,
+               workers: int | None = None, address: str | None = None, progress: bool = True,
+               desc: str = "ablate", file=None) -> batch.Outcome:
+    """Every missing run of every point into OUT, as one Ray task pool (``sweep.plan`` + ``batch.dispatch``)."""
+    out = Path(out)
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers={workers}: must be >= 1")
+    _check_dirs(out, points)
+    out.mkdir(parents=True, exist_ok=True)
+    causes = list(dict.fromkeys(p.cause for p in points))
+    _record(out, causes, bases)
+    for p in points:
+        store.prepare_dir(out / p.name, p.cfg)
+    work, skipped = sweep.plan(points, out)
+    outcome = batch.Outcome(out=out, skipped=skipped)
+    jobs = [batch.Job(w.point.cfg, out / w.point.name, w.task, prefix=f"{w.point.name}/") for w in work]
+    batch.dispatch(jobs, outcome, workers=workers, address=address, progress=progress,
+                   desc=f"{desc} {len(causes)} causes", file=file or sys.stderr)
+    return outcome
+
+
+def run_ablation(causes: Sequence[str] = DEFAULT_CAUSES, out: str | Path = "results/ablate", *,
+                 runs: int = DEFAULT_RUNS, steps: int | None = None, seed: int | None = None,
+                 set_items: Sequence[str] | None = None, pairs: bool = True,
+                 extra: Sequence[str] = EXTRA_COMBINATIONS, workers: int | None = None,
+                 address: str | None = None, progress: bool = True, file=None) -> tuple[batch.Outcome, str | None]:
+    """Baseline + every cause; then (``pairs``) the pair of the two that move most claims and ``extra``.
+
+    Returns the summed outcome and the pair run (None without one).
+    """
+    t0 = time.perf_counter()
+    bases = base_configs(runs, steps, seed, set_items)
+    singles = [Cause()] + [parse_cause(c) for c in causes if parse_cause(c) != Cause()]
+    extras = [parse_cause(c) for c in extra] if pairs else []
+    points_of(singles + extras, bases)  # every cause checked before any Ray work
+    outcome = run_points(points_of(singles, bases), out, bases, workers=workers, address=address,
+                         progress=progress, desc="ablate", file=file)
+    pair = None
+    if pairs and not outcome.failed:
+        rows = [cause_row(Path(out), c) for c in singles]
+        top = pick_pair(rows)
+        second = list(extras)
+        if top is not None:
+            a, b = (parse_cause(n) for n in top)
+            pair = a.combine(b).name
+            second.insert(0, a.combine(b))
+        second = [c for c in dict.fromkeys(second) if c not in singles]
+        if second:
+            more = run_points(points_of(second, bases), out, bases, workers=workers, address=address,
+                              progress=progress, desc="ablate pairs", file=file)
+            outcome.done += more.done
+            outcome.skipped += more.skipped
+            outcome.failed.update(more.failed)
+        _record(Path(out), second, bases, pair=pair)
+    outcome.seconds = time.perf_counter() - t0
+    return outcome, pair
+
+
+# --------------------------------------------------------------------------- analysis
+def _frames(d: Path, agent: str) -> float:
+    """Mean frames per run of an agent (files written before frames existed: frame_skip was 1)."""
+    vals = []
+    for i in store.list_runs(d, agent):
+        r = store.load_run(store.run_path(d, agent, i))
+        vals.append(float(r.get("frames", r["steps"])))
+    return float(np.mean(vals)) if vals else math.nan
+
+
+def cause_data(out: Path, cause: Cause):
+    """Both experiments' agents under ``cause``, named as in the report (transforms undone)."""
+    from experiments import report
+
+    dirs = [out / cause.name / e for e in EXPERIMENTS if (out / cause.name / e / store.MANIFEST).is_file()]
+    dirs = [d for d in dirs if store.list_agents(d)]
+    if not dirs:
+        return {}, {}
+    data = report.load_results(dirs)
+    back = {cause.agent(a): a for d in dirs for a in _plain_agents(d, cause)}
+    renamed = {back.get(k, k): replace(v, name=back.get(k, k)) for k, v in data.items()}
+    frames = {back.get(a, a): _frames(Path(renamed[back.get(a, a)].source), a) for a in data}
+    return renamed, frames
+
+
+def _plain_agents(d: Path, cause: Cause) -> list[str]:
+    e = d.name
+    return list(PRESETS[e].agents) if e in PRESETS else []
+
+
+def truncate(data: Mapping[str, Any], steps: int) -> dict[str, Any]:
+    """Every agent's runs cut to their first ``steps`` decisions."""
+    return {k: replace(v, reward=v.reward[:, :steps]) for k, v in data.items()}
+
+
+def _test(claim: Mapping[str, Any], start: str) -> dict[str, Any] | None:
+    return next((t for t in claim["tests"] if t["test"].startswith(start)), None)
+
+
+def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[str, Any]:
+    """The five claims (report.CLAIMS) and the numbers behind them, per decision and per game second."""
+    from experiments import report
+    from experiments.stats import mean_ci
+
+    claims = [c(dict(data)) for c in report.CLAIMS]
+    spd = seconds_per_decision
+    n: dict[str, Any] = {"verdicts": [c["verdict"] for c in claims], "claims": claims}
+    steps = next(iter(data.values())).steps if data else 0
+    n["steps"] = steps
+    n["game_seconds"] = steps * spd
+    tot = {k: mean_ci(v.totals()) for k, v in data.items()}
+    n["totals"] = {k: list(v) for k, v in tot.items()}
+    singles = [a for a in report.SINGLE if a in data]
+    if "brownian" in data and singles:
+        weakest = min(tot[a][0] for a in singles)
+        b = tot["brownian"]
+        w = weakest if weakest > 0 else math.nan
+        n["c1"] = {"brownian_total": b[0], "ci95": [b[1], b[2]], "weakest": weakest,
+                   "fraction": b[0] / w, "fraction_ci95": [b[1] / w, b[2] / w]}
+    if singles:
+        best = max(singles, key=lambda a: tot[a][0])
+        n["c2"] = {"best": best, "best_total": tot[best][0]}
+        if "N50" in data:
+            margins = [t for t in claims[1]["tests"] if t["test"].startswith("total reward: N50 >")]
+            if margins:
+                worst = min(margins, key=lambda t: t["estimate"])
+                n["c2"].update(margin=worst["estimate"], ci95=worst["ci95"], against=worst["test"][-3:].strip())
+    t3 = _test(claims[2], "t50(N70)")
+    if t3 is not None:
+        spb = steps / min(report.T50_BLOCKS, steps)
+        t50 = {a: report.t50_of(data[a].blocks(), spb) for a in ("N10", "N70")}
+        n["c3"] = {"ratio": t3["estimate"], "ci95": t3["ci95"], "t50_N10": t50["N10"], "t50_N70": t50["N70"]}
+    t4 = _test(claims[3], "total reward: N3+N7+N23 >")
+    if t4 is not None:
+        n["c4"] = {"multi": tot[report.MULTI][0], "sum": sum(tot[a][0] for a in report.LAYERS),
+                   "diff": t4["estimate"], "ci95": t4["ci95"]}
+    t5 = _test(claims[4], "total(N3+N7+N23)")
+    if t5 is not None:
+        n["c5"] = {"ratio": t5["estimate"], "ci95": t5["ci95"]}
+    return n
+
+
+def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None) -> dict[str, Any]:
+    """One row of the table: the cause's clock and its claims per decision and at equal game time."""
+    data, frames = cause_data(out, cause)
+    row: dict[str, Any] = {"cause": cause.name, "present": bool(data)}
+    if not data:
+        return row
+    cfg = store.manifest_config(out / cause.name / EXPERIMENTS[0]) if (
+        out / cause.name / EXPERIMENTS[0] / store.MANIFEST).is_file() else store.manifest_config(
+        out / cause.name / EXPERIMENTS[1])
+    dt = 1.0 / cfg.fps
+    spd = cfg.frame_skip * dt
+    row.update(fps=cfg.fps, frame_skip=cfg.frame_skip, seconds_per_decision=spd,
+               frames_per_decision=float(np.nanmean([f / data[a].steps for a, f in frames.items()])))
+    row["per_decision"] = claim_numbers(data, spd)
+    row["game_seconds_per_run"] = float(np.nanmean(list(frames.values()))) * dt
+    if baseline_spd is not None:
+        steps = next(iter(data.values())).steps
+        eq = min(steps, int(round(steps * baseline_spd / spd)))
+        row["equal_time_decisions"] = eq
+        row["equal_time"] = claim_numbers(truncate(data, eq), spd)
+    return row
+
+
+# "Distance to the paper" of each claim's main number (smaller is nearer) and where it is.
+_DISTANCE: dict[str, tuple[str, Callable[[float], float]]] = {
+    "c1": ("fraction", lambda f: abs(f)),               # Brownian total / weakest neoRL total: about 0
+    "c2": ("margin", lambda m: -m),                      # total(N50) - best other: above 0
+    "c3": ("ratio", lambda r: abs(math.log(r)) if r > 0 else math.inf),  # t50 ratio: about 1
+    "c4": ("diff", lambda d: -d),                        # multi - algebraic sum: above 0
+    "c5": ("ratio", lambda r: abs(math.log(r / 3.5)) if r > 0 else math.inf),  # about 3.5
+}
+_CI_KEY = {"c1": "fraction_ci95"}
+
+
+_RANK = {"does not hold": 0, "inconclusive": 1, "holds": 2}
+
+
+def moved_claims(row: Mapping[str, Any], base: Mapping[str, Any], towards: bool = True) -> list[int]:
+    """Claims a cause moves towards the paper (``towards``) or away from it, against the baseline.
+
+    Towards: the verdict rises (does not hold < inconclusive < holds), or stays and the
+    number behind it comes nearer the paper's with the 95% intervals of cause and
+    baseline disjoint. Away: the same, the other way.
+    """
+    if not row.get("present") or not base.get("present"):
+        return []
+    r, b = row["per_decision"], base["per_decision"]
+    sign = 1 if towards else -1
+    moved = []
+    for j in range(5):
+        key = f"c{j + 1}"
+        vr = _RANK.get(sweep.verdict_kind(r["verdicts"][j]))
+        vb = _RANK.get(sweep.verdict_kind(b["verdicts"][j]))
+        if vr is not None and vb is not None and vr != vb:
+            if sign * (vr - vb) > 0:
+                moved.append(j + 1)
+            continue
+        field, dist = _DISTANCE[key]
+        if field not in r.get(key, {}) or field not in b.get(key, {}):
+            continue
+        ci = _CI_KEY.get(key, "ci95")
+        (lo, hi), (blo, bhi) = r[key][ci], b[key][ci]
+        finite = all(x is not None and math.isfinite(x) for x in (lo, hi, blo, bhi))
+        if finite and (lo > bhi or hi < blo) and sign * (dist(b[key][field]) - dist(r[key][field])) > 0:
+            moved.append(j + 1)
+    return moved
+
+
+def pick_pair(rows: Sequence[Mapping[str, Any]]) -> tuple[str, str] | None:
+    """The two causes (different parameters) that move most claims towards the paper, then at all;
+    ties: list order."""
+    base = next((r for r in rows if r["cause"] == BASELINE), None)
+    if base is None:
+        return None
+    # Most claims moved towards the paper first, then most moved at all (so there is always a pair).
+    ranked = sorted(((len(moved_claims(r, base)), len(moved_claims(r, base, towards=False)), -i, r["cause"])
+                     for i, r in enumerate(rows) if r["cause"] != BASELINE and r.get("present")),
+                    key=lambda t: (t[0], t[0] + t[1], t[2]), reverse=True)
+    ranked = [(k, name) for k, _, _, name in ranked]
+    for i, (_, a) in enumerate(ranked):
+        for _, b in ranked[i + 1:]:
+            if not parse_cause(a).keys & parse_cause(b).keys:
+                return a, b
+    return None
+
+
+def build_ablation_report(out: str | Path) -> dict[str, Any]:
+    out = Path(out)
+    meta = read_ablation(out)
+    base_row = cause_row(out, Cause())
+    spd0 = base_row.get("seconds_per_decision")
+    rows = [cause_row(out, parse_cause(c), spd0) for c in meta["causes"]]
+    base = next((r for r in rows if r["cause"] == BASELINE), base_row)
+    for r in rows:
+        r["moved"] = moved_claims(r, base)
+        r["moved_away"] = moved_claims(r, base, towards=False)
+    return {"out": str(out), "experiments": meta["experiments"], "pair": meta.get("pair"),
+            "seeds": meta.get("seeds", ""), "rows": rows}
+
+
+# --------------------------------------------------------------------------- output
+_MARK = {"holds": "✓", "does not hold": "✗", "inconclusive": "?"}
+
+
+def _mark(verdict: str) -> str:
+    kind = sweep.verdict_kind(verdict)
+    return _MARK.get(kind, "–")
+
+
+def _f(x: Any, fmt: str) -> str:
+    return "n/a" if x is None or not isinstance(x, (int, float)) or not math.isfinite(x) else format(x, fmt)
+
+
+def _cells(n: Mapping[str, Any], spd: float, per_second: bool) -> list[str]:
+    """The five claims' cells: verdict mark and the number behind it."""
+    v = [_mark(x) for x in n["verdicts"]]
+    secs = n["steps"] * spd
+    scale = (lambda x: x / secs) if per_second else (lambda x: x)
+    tf = ".3f" if per_second else ".0f"
+    c1, c2, c3, c4, c5 = (n.get(k, {}) for k in ("c1", "c2", "c3", "c4", "c5"))
+    cells = [
+        f"{v[0]} {_f(scale(c1['brownian_total']), tf)} ({_f(100 * c1['fraction'], '.0f')}%)" if c1 else v[0],
+        f"{v[1]} {c2['best']} {_f(scale(c2['best_total']), tf)}" if c2 else v[1],
+        (f"{v[2]} {_f(c3['ratio'], '.2f')} ({_f(c3['t50_N10'] * (spd if per_second else 1), '.0f')}→"
+         f"{_f(c3['t50_N70'] * (spd if per_second else 1), '.0f')})") if c3 else v[2],
+        f"{v[3]} {_f(scale(c4['multi']), tf)} vs {_f(scale(c4['sum']), tf)}" if c4 else v[3],
+        f"{v[4]} {_f(c5['ratio'], '.2f')} [{_f(c5['ci95'][0], '.2f')}, {_f(c5['ci95'][1], '.2f')}]" if c5 else v[4],
+    ]
+    return cells
+
+
+def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
+    rows = [r for r in rep["rows"] if r.get("present")]
+    runs = {e: c.get("runs") for e, c in rep["experiments"].items()}
+    steps = next(iter(rep["experiments"].values())).get("steps")
+    head = ("| cause | s / decision | 1 Brownian total (% of weakest) | 2 best single: total | "
+            "3 t50 N70/N10 (N10→N70) | 4 multi vs sum | 5 multi/N7 [95% CI] |")
+    sep = "|---|---:|---|---|---|---|---|"
+    lines = [f"# Ablation {rep['out']}", "",
+             f"Both experiments' agents, {runs.get('single-res')} runs × {steps} decisions per agent and cause; "
+             f"{rep['seeds']}. ✓ holds, ✗ does not hold, ? inconclusive (`horde report`'s criteria).", "",
+             "## Per decision (every run's full length)", "",
+             "Totals are rewards per run; t50 in decisions.", "", head + " moves claims |", sep + "---|"]
+    for r in rows:
+        n = r["per_decision"]
+        moved = (", ".join(map(str, r.get("moved", []))) or "–") + (
+            f" (away: {', '.join(map(str, r['moved_away']))})" if r.get("moved_away") else "")
+        lines.append(f"| {r['cause']} | {r['seconds_per_decision'] * 1000:.0f} ms × "
+                     f"{r['frames_per_decision']:.3f} frames | " + " | ".join(
+                         _cells(n, r["seconds_per_decision"], False)) + f" | {moved} |")
+    lines += ["", "## Per second of game time (the same runs)", "",
+              "Totals divided by each run's game seconds (reward / s); t50 in game seconds. A cause with k "
+              "frames or a longer dt plays more game time in the same decisions.", "",
+              head.replace("s / decision", "game s / run"), sep]
+    for r in rows:
+        lines.append(f"| {r['cause']} | {r['game_seconds_per_run']:.0f} | " + " | ".join(
+            _cells(r["per_decision"], r["seconds_per_decision"], True)) + " |")
+    eq = [r for r in rows if "equal_time" in r]
+    if eq:
+        lines += ["", "## At equal game time (each cause cut to the baseline's game seconds)", "",
+                  "Verdicts on the first D decisions, D × (s / decision) = the baseline's game time.", "",
+                  head.replace("s / decision", "decisions D"), sep]
+        for r in eq:
+            lines.append(f"| {r['cause']} | {r['equal_time_decisions']} | " + " | ".join(
+                _cells(r["equal_time"], r["seconds_per_decision"], False)) + " |")
+    if rep.get("pair"):
+        lines += ["", f"Pair run: {rep['pair']} (the two causes that move most claims)."]
+    lines += ["", "A cause *moves* a claim towards the paper when its verdict rises (does not hold < "
+              "inconclusive < holds), or stays and its number comes nearer the paper's with the 95% intervals "
+              "of cause and baseline disjoint; *away* the other way (1: Brownian / weakest total towards 0; "
+              "2: total(N50) − best other towards > 0; 3: ratio towards 1; 4: multi − sum towards > 0; "
+              "5: ratio towards 3.5)."]
+    return "\n".join(lines)
+
+
+def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
+    """Two panels per cause: claim 5's ratio (with the paper's band) and the single resolutions' totals."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from experiments.report import SINGLE
+
+    rows = [r for r in rep["rows"] if r.get("present") and "c5" in r["per_decision"]]
+    names = [r["cause"] for r in rows]
+    y = np.arange(len(rows))[::-1]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 0.42 * len(rows) + 1.6), sharey=True,
+                               gridspec_kw={"width_ratios": [1, 1.2]})
+    a.axvspan(3.5 * 0.75, 3.5 * 1.25, color="tab:green", alpha=0.15, label="paper: about 3.5")
+    for yi, r in zip(y, rows):
+        c5 = r["per_decision"]["c5"]
+        lo, hi = c5["ci95"]
+        a.errorbar([c5["ratio"]], [yi], xerr=[[c5["ratio"] - lo], [hi - c5["ratio"]]], fmt="o", color="k",
+                   capsize=3)
+    a.axvline(1.0, color="grey", lw=0.8, ls=":")
+    a.set_xlabel("claim 5: total(N3+N7+N23) / total(N7), 95% CI")
+    a.set_yticks(y, names)
+    a.set_xlim(0, 4.6)
+    a.legend(loc="lower right", fontsize=8)
+    mat = np.full((len(rows), len(SINGLE)), np.nan)
+    for i, r in enumerate(rows):
+        tot = r["per_decision"]["totals"]
+        vals = [tot.get(s, [math.nan])[0] for s in SINGLE]
+        top = np.nanmax(vals)
+        mat[i] = np.array(vals) / top if top > 0 else np.nan
+    im = b.imshow(mat, aspect="auto", cmap="viridis", vmin=0, vmax=1,
+                  extent=(-0.5, len(SINGLE) - 0.5, y[-1] - 0.5, y[0] + 0.5))
+    for yi, row in zip(y, mat):
+        if np.isfinite(row).any():
+            b.text(int(np.nanargmax(row)), yi, "best", ha="center", va="center", color="k", fontsize=8,
+                   bbox={"facecolor": "white", "alpha": 0.7, "pad": 1, "lw": 0})
+    b.set_xticks(range(len(SINGLE)), SINGLE)
+    b.axvline(SINGLE.index("N50") - 0.5, color="w", lw=0.8)
+    b.axvline(SINGLE.index("N50") + 0.5, color="w", lw=0.8)
+    b.set_xlabel("experiment 1: total reward / the cause's best (paper: N50 best)")
+    fig.colorbar(im, ax=b, fraction=0.04)
+    fig.suptitle("Candidate causes one at a time (20 runs × 150,000 decisions each)", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_ablation_report(out: str | Path) -> tuple[dict[str, Any], list[Path]]:
+    from experiments.report import to_json
+
+    out = Path(out)
+    rep = build_ablation_report(out)
+    paths = []
+    for ext, text in (("md", ablation_to_markdown(rep)), ("json", to_json(_strip(rep)))):
+        p = out / f"{REPORT_STEM}.{ext}"
+        with store.atomic_path(p, suffix=f".{ext}") as tmp:
+            tmp.write_text(text + "\n")
+        paths.append(p)
+    if any(r.get("present") and "c5" in r.get("per_decision", {}) for r in rep["rows"]):
+        paths.append(plot_ablation(rep, out / FIGURE_NAME))
+    return rep, paths
+
+
+def _strip(rep: Mapping[str, Any]) -> dict[str, Any]:
+    """The JSON report without the per-test detail of every claim (the verdicts and numbers stay)."""
+    rows = []
+    for r in rep["rows"]:
+        r = dict(r)
+        for k in ("per_decision", "equal_time"):
+            if k in r:
+                r[k] = {kk: vv for kk, vv in r[k].items() if kk != "claims"}
+        rows.append(r)
+    return dict(rep, rows=rows)
+
+
+# --------------------------------------------------------------------------- CLI
+def _causes_help() -> str:
+    return "\n".join(f"  {c:<22} {what}{'' if on else '  (not in the default list)'}" for c, what, on in CAUSES)
+
+
+EPILOG = f"""\
+Causes (default: every one marked on; --causes replaces the list):
+{_causes_help()}
+A cause is KEY=VALUE for any run parameter ({', '.join(CAUSE_KEYS)}), a transform
+({', '.join(AGENT_TRANSFORMS)}), or several joined by '+'. The baseline (the default
+configuration) is always run. After them, unless --no-pairs, the two causes (of
+different parameters) that move most claims are run together, and also
+{', '.join(EXTRA_COMBINATIONS)} (the paper's own bounds: frame_skip 1, dt <= 24 ms).
+
+Each cause runs both experiments' agents (single-res: brownian, N10..N90; multi-res:
+N3, N7, N23, N3+N7+N23), {DEFAULT_RUNS} runs x 150000 decisions each, into
+OUT/<cause>/<experiment>/ (normal results directories: `horde report` works on them).
+Seeds are common random numbers across causes. Resumable: re-running the same
+command skips the runs on disk; all causes' runs share one Ray task pool.
+At the end OUT/{REPORT_STEM}.md, .json and OUT/{FIGURE_NAME} hold the table (also:
+horde ablate-report OUT).
+"""
+
+
+def cmd_ablate(args: argparse.Namespace) -> int:
+    causes = tuple(c.strip() for c in args.causes.split(",") if c.strip()) if args.causes else DEFAULT_CAUSES
+    out = Path(args.out or Path("results") / "ablate")
+    outcome, pair = run_ablation(causes, out, runs=args.runs, steps=args.steps, seed=args.seed,
+                                 set_items=args.set_items, pairs=not args.no_pairs, workers=args.workers,
+                                 address=args.address, progress=not args.no_progress)
+    print(f"ablation: {outcome.done} runs done, {outcome.skipped} already on disk, {len(outcome.failed)} failed, "
+          f"{outcome.seconds:.1f} s -> {out}" + (f"; pair {pair}" if pair else ""))
+    rep, paths = write_ablation_report(out)
+    for r in rep["rows"]:
+        if r.get("present"):
+            print(f"{r['cause']}: verdicts {' '.join(_mark(v) for v in r['per_decision']['verdicts'])}, "
+                  f"moves claims {', '.join(map(str, r['moved'])) or 'none'}")
+    print(f"summary: {', '.join(map(str, paths))}")
+    if outcome.failed:
+        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:")
+        for name, err in sorted(outcome.failed.items()):
+            print(f"  {name}: {err}")
+        return 1
+    return 0
+
+
+def cmd_ablate_report(args: argparse.Namespace) -> int:
+    from experiments.report import emit, to_json
+
+    rep = build_ablation_report(args.out)
+    emit(to_json(_strip(rep)) if args.format == "json" else ablation_to_markdown(rep), args.output)
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "ablate", help="test every candidate cause of the gap to the paper, one at a time (resumable Ray job)",
+        description="Run both experiments under each candidate cause (a changed run parameter or agent "
+                    "transform), then the pair that moves most claims, and tabulate the paper's five claims "
+                    "per cause, per decision and per second of game time.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--causes", metavar="C1,C2", help="causes to run (default: the list below)")
+    p.add_argument("--no-pairs", action="store_true", help="run the single causes only")
+    p.add_argument("--runs", type=int, default=DEFAULT_RUNS, metavar="K",
+                   help=f"runs per agent and cause (default {DEFAULT_RUNS})")
+    p.add_argument("--steps", type=int, metavar="T", help="decisions per run (default 150000)")
+    p.add_argument("--seed", type=int, metavar="S", help="experiment seed, the same for every cause (default 0)")
+    p.add_argument("--out", metavar="DIR", help="ablation directory (default results/ablate)")
+    p.add_argument("--workers", type=int, metavar="W", help="Ray workers (default: all CPUs)")
+    p.add_argument("--address", metavar="ADDR", help="join this Ray cluster instead of starting one")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_items",
+                   help="a run parameter for every cause and the baseline")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_ablate)
+
+    r = subparsers.add_parser(
+        "ablate-report", help="tabulate an ablation: the paper's claims under each candidate cause",
+        description="Read an ablation directory (never re-runs anything): per cause, the five claims' "
+                    "verdicts and numbers, per decision, per game second and at equal game time.")
+    r.add_argument("out", metavar="OUT", help="ablation directory (with ablate.json)")
+    r.add_argument("--format", choices=("markdown", "json"), default="markdown", help="output format")
+    r.add_argument("--output", "-o", metavar="FILE", help="write the table to FILE instead of stdout")
+    r.set_defaults(func=cmd_ablate_report)
