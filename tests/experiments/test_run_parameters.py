@@ -1,0 +1,135 @@
+"""The candidate causes as run parameters: the three doors agree under non-default values,
+defaults keep today's results bit for bit, bad values are refused before any work."""
+import hashlib
+
+import numpy as np
+import pytest
+
+from envs.horde_env import WaterWorldHordeEnv
+from envs.waterworld import WaterWorldEnv
+from envs.waterworld.params import GameParams
+from experiments import batch, config, store
+from experiments.pettingzoo_policy import HordePolicy, play
+from experiments.run import run
+from horde.agents import AgentConfig, make_agent
+
+# Non-default values of every parameter at once (fps 41.667: dt = 24 ms).
+GAME = dict(frame_skip=2, fps=41.667, reward_win=0.0)
+AGENT = AgentConfig(name="N3+N7", learn_on="cell_change", alpha=0.2)
+
+
+def _gym_door(game, agent_config, steps, seed, num_creeps=8):
+    env = WaterWorldEnv(num_creeps=num_creeps, **game)
+    obs, _ = env.reset(seed=seed)
+    agent = make_agent(agent_config, env.params.extent, seed)
+    rewards = np.zeros(steps, dtype=np.int8)
+    frames = 0
+    for t in range(steps):
+        a = agent.act(obs)
+        nxt, r, _, _, info = env.step(a)
+        agent.learn(obs, a, nxt, info)
+        obs = nxt
+        rewards[t] = r
+        frames += info["frames"]
+    return rewards, frames, env, agent
+
+
+@pytest.mark.parametrize("creeps, seed", [(8, 3), (1, 4)])  # one creep: many wins cut decisions short
+def test_three_doors_agree_under_non_default_values(creeps, seed):
+    steps = 3000
+    fast = run(GameParams(num_creeps=creeps, **GAME), AGENT, steps, seed, keep_agent=True)
+    rewards, frames, env, agent = _gym_door(GAME, AGENT, steps, seed, creeps)
+    assert np.array_equal(fast.reward, rewards)
+    assert np.array_equal(fast.agent.q, agent.q) and fast.agent.steps == agent.steps
+    assert fast.frames == frames and (fast.good, fast.bad, fast.resets) == (
+        env.state.good, env.state.bad, env.state.resets)
+    # PettingZoo: the env takes the same game parameters, the policy the same agent config
+    penv = WaterWorldHordeEnv(resolutions=AGENT.resolutions, num_creeps=creeps, **GAME)
+    policy = HordePolicy(penv, AGENT, seed=seed)
+    trace = play(penv, policy, steps, seed=seed)
+    assert np.array_equal(trace, fast.reward.astype(np.float64))
+    assert np.array_equal(policy.agent.q, fast.agent.q) and policy.agent.steps == fast.agent.steps
+    assert fast.reward.any()
+    # each board reset (a win or a dead board) cuts one decision short, by one or two frames
+    assert 2 * steps - 2 * fast.resets <= fast.frames <= 2 * steps - (fast.resets > 0)
+    if creeps == 1:
+        assert fast.resets >= 5 and fast.agent.steps < steps  # dead boards taught nothing
+
+
+def test_the_parameters_change_the_run():
+    base = run(GameParams(), AgentConfig("N7"), 3000, 1, keep_agent=True)
+    for game, agent in [(dict(frame_skip=2), {}), (dict(fps=41.667), {}), ({}, dict(learn_on="cell_change"))]:
+        other = run(GameParams(**game), AgentConfig("N7", **agent), 3000, 1, keep_agent=True)
+        assert not np.array_equal(other.agent.q, base.agent.q), (game, agent)
+    assert base.frames == 3000 - 0  # one frame per decision (no dead board in this run)
+
+
+# Digests of runs made with the code before these parameters existed (commit 7130be1):
+# run(GameParams(), AgentConfig(name), 20000, 11, keep_agent=True) -> sha256[:16] of the
+# reward trace and of the tables.
+TODAY = {"brownian": ("76d3986213b20d04", None),
+         "N7": ("1b72d39524c9ead2", "b40f414373312cad"),
+         "N3+N7+N23": ("e7469c4200526e69", "5584410bbe1a582d")}
+
+
+def _digest(game, agent, name):
+    r = run(GameParams(**game), AgentConfig(name, **agent), 20000, 11, keep_agent=True)
+    q = None if name == "brownian" else hashlib.sha256(r.agent.q.tobytes()).hexdigest()[:16]
+    return hashlib.sha256(r.reward.tobytes()).hexdigest()[:16], q
+
+
+@pytest.mark.parametrize("game, agent", [
+    ({}, {}),
+    (dict(frame_skip=1), {}),
+    (dict(fps=50.0), {}),
+    (dict(reward_win=5.0), {}),
+    ({}, dict(learn_on="step")),
+], ids=["all-defaults", "frame_skip=1", "fps=50.0", "reward_win=5", "learn_on=step"])
+@pytest.mark.parametrize("name", ["N7", "N3+N7+N23", "brownian"])
+def test_every_default_keeps_todays_results(game, agent, name):
+    assert _digest(game, agent, name) == TODAY[name]
+
+
+def test_config_fields_set_toml_and_manifest(tmp_path):
+    cfg = config.build_config("multi-res", set_items=["frame_skip=3", "fps=41.667", "learn_on=cell_change",
+                                                      "reward_win=0"])
+    rc = cfg.run_config("N7")
+    assert rc.game_params() == GameParams(frame_skip=3, fps=41.667, reward_win=0.0)
+    assert rc.agent_config().learn_on == "cell_change"
+    toml = tmp_path / "c.toml"
+    toml.write_text('fps = 25\nframe_skip = 2\nlearn_on = "cell_change"\n')
+    t = config.build_config("multi-res", toml_path=toml)
+    assert (t.fps, t.frame_skip, t.learn_on) == (25.0, 2, "cell_change") and isinstance(t.fps, float)
+    assert config.from_dict(cfg.to_dict()) == cfg
+    # a manifest written before the fields existed reads as their defaults: resumable
+    old = {k: v for k, v in config.PRESETS["multi-res"].to_dict().items() if k not in ("frame_skip", "learn_on")}
+    old["fps"] = 50
+    assert config.diff_configs(old, config.PRESETS["multi-res"].to_dict()) == []
+    assert config.diff_configs(old, cfg.to_dict())  # but not as another configuration
+
+
+@pytest.mark.parametrize("item, words", [
+    ("frame_skip=0", "frame_skip=0 must be an integer >= 1"),
+    ("fps=0", "fps=0.0 must be a number > 0"),
+    ("learn_on=sometimes", "learn_on='sometimes' must be one of step, cell_change"),
+    ("frame_skip=two", "frame_skip='two': expected an integer"),
+])
+def test_bad_values_are_refused_by_the_config(item, words):
+    with pytest.raises(ValueError, match=words):
+        config.build_config("multi-res", set_items=[item])
+
+
+def test_int8_bound_counts_the_frames():
+    with pytest.raises(ValueError, match="frame_skip \\* num_creeps"):
+        config.build_config("multi-res", set_items=["frame_skip=20"])
+    with pytest.raises(ValueError, match="frame_skip \\* num_creeps"):
+        run(GameParams(frame_skip=20), AgentConfig("N3"), 10, 0)
+
+
+def test_run_files_record_frames(tmp_path):
+    cfg = config.build_config("multi-res", set_items=["frame_skip=2", "steps=500", "runs=1", "agents=N3"])
+    store.prepare_dir(tmp_path, cfg)
+    batch.execute_run(cfg.run_config("N3"), 0, 5, tmp_path)
+    d = store.load_run(store.run_path(tmp_path, "N3", 0))
+    assert d["frames"] == run(cfg.run_config("N3").game_params(), AgentConfig("N3"), 500, 5).frames
+    assert 900 < d["frames"] <= 1000
