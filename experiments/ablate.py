@@ -68,12 +68,10 @@ DEFAULT_CAUSES = tuple(c for c, _, on in CAUSES if on)
 EXTRA_COMBINATIONS = ("fps=41.667+learn_on=cell_change",)
 
 
-def _velocity_name(agent: str) -> str:
-    return agent if agent == "brownian" else re.sub(r"N(\d+)", r"N\1v3", agent)
-
-
-AGENT_TRANSFORMS: dict[str, Callable[[str], str]] = {"velocity": _velocity_name}
-"""Causes that change the agents rather than a run parameter: agent name -> agent name."""
+AGENT_TRANSFORMS: dict[str, tuple[Callable[[str], str], Callable[[str], str]]] = {
+    "velocity": (lambda a: re.sub(r"N(\d+)", r"N\1v3", a), lambda a: re.sub(r"N(\d+)v3", r"N\1", a)),
+}
+"""Causes that change the agents rather than a run parameter: (agent -> its replacement, and back)."""
 
 
 # --------------------------------------------------------------------------- causes
@@ -96,7 +94,13 @@ class Cause:
 
     def agent(self, name: str) -> str:
         for t in self.transforms:
-            name = AGENT_TRANSFORMS[t](name)
+            name = AGENT_TRANSFORMS[t][0](name)
+        return name
+
+    def plain(self, name: str) -> str:
+        """The agent a transformed name replaces (its name in the claims)."""
+        for t in reversed(self.transforms):
+            name = AGENT_TRANSFORMS[t][1](name)
         return name
 
     def combine(self, other: "Cause") -> "Cause":
@@ -159,8 +163,12 @@ class Point:
 
 
 def base_configs(runs: int = DEFAULT_RUNS, steps: int | None = None, seed: int | None = None,
-                 set_items: Sequence[str] | None = None) -> dict[str, ExperimentConfig]:
-    """Each experiment's preset with the ablation's runs, steps, seed and ``--set`` items."""
+                 set_items: Sequence[str] | None = None,
+                 agents: Mapping[str, Sequence[str]] | None = None) -> dict[str, ExperimentConfig]:
+    """Each experiment's preset with the ablation's runs, steps, seed and ``--set`` items.
+
+    ``agents``: per experiment, agents instead of the preset's (small ablations, tests).
+    """
     extra = parse_set(list(set_items or []))
     for k in ("agents", "name"):
         if k in extra:
@@ -169,6 +177,8 @@ def base_configs(runs: int = DEFAULT_RUNS, steps: int | None = None, seed: int |
     for e in EXPERIMENTS:
         cfg = replace(PRESETS[e], runs=runs, **{k: v for k, v in (("steps", steps), ("seed", seed))
                                                 if v is not None}, **extra)
+        if agents is not None:
+            cfg = replace(cfg, agents=tuple(agents[e]))
         out[e] = validate(replace(cfg, scale=cfg.scale.lower()))
     return out
 
@@ -249,7 +259,8 @@ def run_points(points: Sequence[Point], out: str | Path, bases: Mapping[str, Exp
 
 def run_ablation(causes: Sequence[str] = DEFAULT_CAUSES, out: str | Path = "results/ablate", *,
                  runs: int = DEFAULT_RUNS, steps: int | None = None, seed: int | None = None,
-                 set_items: Sequence[str] | None = None, pairs: bool = True,
+                 set_items: Sequence[str] | None = None, agents: Mapping[str, Sequence[str]] | None = None,
+                 pairs: bool = True,
                  extra: Sequence[str] = EXTRA_COMBINATIONS, workers: int | None = None,
                  address: str | None = None, progress: bool = True, file=None) -> tuple[batch.Outcome, str | None]:
     """Baseline + every cause; then (``pairs``) the pair of the two that move most claims and ``extra``.
@@ -257,7 +268,7 @@ def run_ablation(causes: Sequence[str] = DEFAULT_CAUSES, out: str | Path = "resu
     Returns the summed outcome and the pair run (None without one).
     """
     t0 = time.perf_counter()
-    bases = base_configs(runs, steps, seed, set_items)
+    bases = base_configs(runs, steps, seed, set_items, agents)
     singles = [Cause()] + [parse_cause(c) for c in causes if parse_cause(c) != Cause()]
     extras = [parse_cause(c) for c in extra] if pairs else []
     points_of(singles + extras, bases)  # every cause checked before any Ray work
@@ -303,15 +314,9 @@ def cause_data(out: Path, cause: Cause):
     if not dirs:
         return {}, {}
     data = report.load_results(dirs)
-    back = {cause.agent(a): a for d in dirs for a in _plain_agents(d, cause)}
-    renamed = {back.get(k, k): replace(v, name=back.get(k, k)) for k, v in data.items()}
-    frames = {back.get(a, a): _frames(Path(renamed[back.get(a, a)].source), a) for a in data}
+    renamed = {cause.plain(k): replace(v, name=cause.plain(k)) for k, v in data.items()}
+    frames = {cause.plain(a): _frames(Path(v.source), a) for a, v in data.items()}
     return renamed, frames
-
-
-def _plain_agents(d: Path, cause: Cause) -> list[str]:
-    e = d.name
-    return list(PRESETS[e].agents) if e in PRESETS else []
 
 
 def truncate(data: Mapping[str, Any], steps: int) -> dict[str, Any]:
