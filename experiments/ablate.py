@@ -30,6 +30,7 @@ import json
 import math
 import re
 import sys
+import textwrap
 import time
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -567,28 +568,33 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
         a.errorbar([c5["ratio"]], [yi], xerr=[[c5["ratio"] - lo], [hi - c5["ratio"]]], fmt="o", color="k",
                    capsize=3)
     a.axvline(1.0, color="grey", lw=0.8, ls=":")
-    a.set_xlabel("claim 5: total(N3+N7+N23) / total(N7), 95% CI")
+    a.set_xlabel("claim 5: total(N3+N7+N23) / total(N7)\n(95% CI; band: the paper's 3.5 ± 25%)")
     a.set_yticks(y, names)
     a.set_xlim(0, 4.6)
-    a.legend(loc="lower right", fontsize=8)
     mat = np.full((len(rows), len(SINGLE)), np.nan)
+    raw = np.full((len(rows), len(SINGLE)), np.nan)
     for i, r in enumerate(rows):
         tot = r["per_decision"]["totals"]
-        vals = [tot.get(s, [math.nan])[0] for s in SINGLE]
-        top = np.nanmax(vals)
-        mat[i] = np.array(vals) / top if top > 0 else np.nan
+        raw[i] = [tot.get(s, [math.nan])[0] for s in SINGLE]
+        top = np.nanmax(raw[i]) if np.isfinite(raw[i]).any() else math.nan
+        mat[i] = raw[i] / top if top > 0 else np.nan
     im = b.imshow(mat, aspect="auto", cmap="viridis", vmin=0, vmax=1,
                   extent=(-0.5, len(SINGLE) - 0.5, y[-1] - 0.5, y[0] + 0.5))
-    for yi, row in zip(y, mat):
-        if np.isfinite(row).any():
-            b.text(int(np.nanargmax(row)), yi, "best", ha="center", va="center", color="k", fontsize=8,
-                   bbox={"facecolor": "white", "alpha": 0.7, "pad": 1, "lw": 0})
+    for yi, row, vals in zip(y, mat, raw):
+        best = int(np.nanargmax(row)) if np.isfinite(row).any() else -1
+        for j, v in enumerate(vals):
+            if math.isfinite(v):
+                b.text(j, yi, f"{v:.0f}", ha="center", va="center", fontsize=7,
+                       color="k" if j == best else "w", fontweight="bold" if j == best else "normal",
+                       bbox={"facecolor": "white", "alpha": 0.8, "pad": 1, "lw": 0} if j == best else None)
     b.set_xticks(range(len(SINGLE)), SINGLE)
     b.axvline(SINGLE.index("N50") - 0.5, color="w", lw=0.8)
     b.axvline(SINGLE.index("N50") + 0.5, color="w", lw=0.8)
-    b.set_xlabel("experiment 1: total reward / the cause's best (paper: N50 best)")
+    b.set_xlabel("experiment 1: total per run, boxed: the best\n(colour: / the best; the paper: N50 best)")
     fig.colorbar(im, ax=b, fraction=0.04)
-    fig.suptitle("Candidate causes one at a time (20 runs × 150,000 decisions each)", fontsize=10)
+    e = next(iter(rep["experiments"].values()))
+    fig.suptitle(f"Candidate causes one at a time ({e.get('runs')} runs × {e.get('steps'):,} decisions "
+                 "per agent and cause)", fontsize=10)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
@@ -632,9 +638,10 @@ def _causes_help() -> str:
 EPILOG = f"""\
 Causes (default: every one marked on; --causes replaces the list):
 {_causes_help()}
-A cause is KEY=VALUE for any run parameter ({', '.join(CAUSE_KEYS)}), a transform
-({', '.join(AGENT_TRANSFORMS)}), or several joined by '+'. The baseline (the default
-configuration) is always run. After them, unless --no-pairs, the two causes (of
+A cause is KEY=VALUE for any run parameter, a transform ({', '.join(AGENT_TRANSFORMS)}),
+or several joined by '+'; run parameters:
+{textwrap.fill(', '.join(CAUSE_KEYS), 84, initial_indent='  ', subsequent_indent='  ')}.
+The baseline (the default configuration) is always run. After them, unless --no-pairs, the two causes (of
 different parameters) that move most claims are run together, and also
 {', '.join(EXTRA_COMBINATIONS)} (the paper's own bounds: frame_skip 1, dt <= 24 ms).
 
