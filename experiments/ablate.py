@@ -332,7 +332,7 @@ def _test(claim: Mapping[str, Any], start: str) -> dict[str, Any] | None:
 def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[str, Any]:
     """The five claims (report.CLAIMS) and the numbers behind them, per decision and per game second."""
     from experiments import report
-    from experiments.stats import mean_ci
+    from experiments.stats import bootstrap_ci, mean_ci
 
     claims = [c(dict(data)) for c in report.CLAIMS]
     spd = seconds_per_decision
@@ -352,7 +352,12 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
     if singles:
         best = max(singles, key=lambda a: tot[a][0])
         n["c2"] = {"best": best, "best_total": tot[best][0]}
-        if "N50" in data:
+        others = [a for a in singles if a != "N50"]
+        if "N50" in data and others:
+            # scale-free: total(N50) / the best other total (the paper: above 1)
+            r, lo, hi = bootstrap_ci(lambda x, *ys: float(np.mean(x)) / max(float(np.mean(y)) for y in ys),
+                                     data["N50"].totals(), *(data[a].totals() for a in others))
+            n["c2"].update(ratio=r, ratio_ci95=[lo, hi])
             margins = [t for t in claims[1]["tests"] if t["test"].startswith("total reward: N50 >")]
             if margins:
                 worst = min(margins, key=lambda t: t["estimate"])
@@ -364,8 +369,10 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
         n["c3"] = {"ratio": t3["estimate"], "ci95": t3["ci95"], "t50_N10": t50["N10"], "t50_N70": t50["N70"]}
     t4 = _test(claims[3], "total reward: N3+N7+N23 >")
     if t4 is not None:
+        r, lo, hi = bootstrap_ci(lambda m, *ls: float(np.mean(m)) / sum(float(np.mean(x)) for x in ls),
+                                 data[report.MULTI].totals(), *(data[a].totals() for a in report.LAYERS))
         n["c4"] = {"multi": tot[report.MULTI][0], "sum": sum(tot[a][0] for a in report.LAYERS),
-                   "diff": t4["estimate"], "ci95": t4["ci95"]}
+                   "diff": t4["estimate"], "ci95": t4["ci95"], "ratio": r, "ratio_ci95": [lo, hi]}
     t5 = _test(claims[4], "total(N3+N7+N23)")
     if t5 is not None:
         n["c5"] = {"ratio": t5["estimate"], "ci95": t5["ci95"]}
@@ -396,14 +403,15 @@ def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None) -> dic
 
 
 # "Distance to the paper" of each claim's main number (smaller is nearer) and where it is.
+# Every number is a ratio, so that a cause which scales all rewards (reward_win=0) moves none.
 _DISTANCE: dict[str, tuple[str, Callable[[float], float]]] = {
     "c1": ("fraction", lambda f: abs(f)),               # Brownian total / weakest neoRL total: about 0
-    "c2": ("margin", lambda m: -m),                      # total(N50) - best other: above 0
+    "c2": ("ratio", lambda r: -r),                       # total(N50) / best other total: above 1
     "c3": ("ratio", lambda r: abs(math.log(r)) if r > 0 else math.inf),  # t50 ratio: about 1
-    "c4": ("diff", lambda d: -d),                        # multi - algebraic sum: above 0
+    "c4": ("ratio", lambda r: -r),                       # multi / algebraic sum: above 1
     "c5": ("ratio", lambda r: abs(math.log(r / 3.5)) if r > 0 else math.inf),  # about 3.5
 }
-_CI_KEY = {"c1": "fraction_ci95"}
+_CI_KEY = {"c1": "fraction_ci95", "c2": "ratio_ci95", "c4": "ratio_ci95"}
 
 
 _RANK = {"does not hold": 0, "inconclusive": 1, "holds": 2}
@@ -440,17 +448,34 @@ def moved_claims(row: Mapping[str, Any], base: Mapping[str, Any], towards: bool 
     return moved
 
 
+def move_size(row: Mapping[str, Any], base: Mapping[str, Any]) -> float:
+    """Summed move towards the paper over the claims, each in units of the baseline's 95% half-width."""
+    total = 0.0
+    for key, (field, dist) in _DISTANCE.items():
+        r, b = row.get("per_decision", {}).get(key, {}), base.get("per_decision", {}).get(key, {})
+        if field not in r or field not in b:
+            continue
+        lo, hi = b[_CI_KEY.get(key, "ci95")]
+        vals = (dist(b[field]), dist(r[field]), lo, hi)
+        if not all(v is not None and math.isfinite(v) for v in vals):
+            continue
+        half = abs(dist(hi) - dist(lo)) / 2
+        if half > 0:
+            total += (dist(b[field]) - dist(r[field])) / half
+    return total
+
+
 def pick_pair(rows: Sequence[Mapping[str, Any]]) -> tuple[str, str] | None:
     """The two causes (different parameters) that move most claims towards the paper, then at all;
-    ties: list order."""
+    ties: the larger summed move (``move_size``), then list order."""
     base = next((r for r in rows if r["cause"] == BASELINE), None)
     if base is None:
         return None
     # Most claims moved towards the paper first, then most moved at all (so there is always a pair).
-    ranked = sorted(((len(moved_claims(r, base)), len(moved_claims(r, base, towards=False)), -i, r["cause"])
-                     for i, r in enumerate(rows) if r["cause"] != BASELINE and r.get("present")),
-                    key=lambda t: (t[0], t[0] + t[1], t[2]), reverse=True)
-    ranked = [(k, name) for k, _, _, name in ranked]
+    ranked = sorted(((len(moved_claims(r, base)), len(moved_claims(r, base, towards=False)), move_size(r, base),
+                      -i, r["cause"]) for i, r in enumerate(rows) if r["cause"] != BASELINE and r.get("present")),
+                    key=lambda t: (t[0], t[0] + t[1], t[2], t[3]), reverse=True)
+    ranked = [(k, name) for k, *_, name in ranked]
     for i, (_, a) in enumerate(ranked):
         for _, b in ranked[i + 1:]:
             if not parse_cause(a).keys & parse_cause(b).keys:
@@ -494,10 +519,12 @@ def _cells(n: Mapping[str, Any], spd: float, per_second: bool) -> list[str]:
     c1, c2, c3, c4, c5 = (n.get(k, {}) for k in ("c1", "c2", "c3", "c4", "c5"))
     cells = [
         f"{v[0]} {_f(scale(c1['brownian_total']), tf)} ({_f(100 * c1['fraction'], '.0f')}%)" if c1 else v[0],
-        f"{v[1]} {c2['best']} {_f(scale(c2['best_total']), tf)}" if c2 else v[1],
+        (f"{v[1]} {c2['best']} {_f(scale(c2['best_total']), tf)}"
+         + (f"; N50 / best other {_f(c2['ratio'], '.2f')}" if "ratio" in c2 else "")) if c2 else v[1],
         (f"{v[2]} {_f(c3['ratio'], '.2f')} ({_f(c3['t50_N10'] * (spd if per_second else 1), '.0f')}→"
          f"{_f(c3['t50_N70'] * (spd if per_second else 1), '.0f')})") if c3 else v[2],
-        f"{v[3]} {_f(scale(c4['multi']), tf)} vs {_f(scale(c4['sum']), tf)}" if c4 else v[3],
+        (f"{v[3]} {_f(scale(c4['multi']), tf)} vs {_f(scale(c4['sum']), tf)} "
+         f"({_f(c4['ratio'], '.2f')})") if c4 else v[3],
         f"{v[4]} {_f(c5['ratio'], '.2f')} [{_f(c5['ci95'][0], '.2f')}, {_f(c5['ci95'][1], '.2f')}]" if c5 else v[4],
     ]
     return cells
@@ -507,8 +534,8 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
     rows = [r for r in rep["rows"] if r.get("present")]
     runs = {e: c.get("runs") for e, c in rep["experiments"].items()}
     steps = next(iter(rep["experiments"].values())).get("steps")
-    head = ("| cause | s / decision | 1 Brownian total (% of weakest) | 2 best single: total | "
-            "3 t50 N70/N10 (N10→N70) | 4 multi vs sum | 5 multi/N7 [95% CI] |")
+    head = ("| cause | s / decision | 1 Brownian total (% of weakest) | 2 best single: total; N50 / best other | "
+            "3 t50 N70/N10 (N10→N70) | 4 multi vs sum (ratio) | 5 multi/N7 [95% CI] |")
     sep = "|---|---:|---|---|---|---|---|"
     lines = [f"# Ablation {rep['out']}", "",
              f"Both experiments' agents, {runs.get('single-res')} runs × {steps} decisions per agent and cause; "
@@ -542,8 +569,8 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
     lines += ["", "A cause *moves* a claim towards the paper when its verdict rises (does not hold < "
               "inconclusive < holds), or stays and its number comes nearer the paper's with the 95% intervals "
               "of cause and baseline disjoint; *away* the other way (1: Brownian / weakest total towards 0; "
-              "2: total(N50) − best other towards > 0; 3: ratio towards 1; 4: multi − sum towards > 0; "
-              "5: ratio towards 3.5)."]
+              "2: total(N50) / best other total towards > 1; 3: ratio towards 1; 4: multi / algebraic sum "
+              "towards > 1; 5: ratio towards 3.5). All are ratios: a cause that scales every reward moves none."]
     return "\n".join(lines)
 
 
