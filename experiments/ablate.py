@@ -329,6 +329,11 @@ def _test(claim: Mapping[str, Any], start: str) -> dict[str, Any] | None:
     return next((t for t in claim["tests"] if t["test"].startswith(start)), None)
 
 
+def _ratio(a: float, b: float) -> float:
+    """a / b of two positive means, nan otherwise (a ratio to the paper's claims needs b > 0)."""
+    return float(a) / float(b) if b > 0 else math.nan
+
+
 def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[str, Any]:
     """The five claims (report.CLAIMS) and the numbers behind them, per decision and per game second."""
     from experiments import report
@@ -355,7 +360,7 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
         others = [a for a in singles if a != "N50"]
         if "N50" in data and others:
             # scale-free: total(N50) / the best other total (the paper: above 1)
-            r, lo, hi = bootstrap_ci(lambda x, *ys: float(np.mean(x)) / max(float(np.mean(y)) for y in ys),
+            r, lo, hi = bootstrap_ci(lambda x, *ys: _ratio(np.mean(x), max(np.mean(y) for y in ys)),
                                      data["N50"].totals(), *(data[a].totals() for a in others))
             n["c2"].update(ratio=r, ratio_ci95=[lo, hi])
             margins = [t for t in claims[1]["tests"] if t["test"].startswith("total reward: N50 >")]
@@ -369,7 +374,7 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
         n["c3"] = {"ratio": t3["estimate"], "ci95": t3["ci95"], "t50_N10": t50["N10"], "t50_N70": t50["N70"]}
     t4 = _test(claims[3], "total reward: N3+N7+N23 >")
     if t4 is not None:
-        r, lo, hi = bootstrap_ci(lambda m, *ls: float(np.mean(m)) / sum(float(np.mean(x)) for x in ls),
+        r, lo, hi = bootstrap_ci(lambda m, *ls: _ratio(np.mean(m), sum(np.mean(x) for x in ls)),
                                  data[report.MULTI].totals(), *(data[a].totals() for a in report.LAYERS))
         n["c4"] = {"multi": tot[report.MULTI][0], "sum": sum(tot[a][0] for a in report.LAYERS),
                    "diff": t4["estimate"], "ci95": t4["ci95"], "ratio": r, "ratio_ci95": [lo, hi]}
