@@ -595,14 +595,20 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
                                gridspec_kw={"width_ratios": [1, 1.2]})
     a.axvspan(3.5 * 0.75, 3.5 * 1.25, color="tab:green", alpha=0.15, label="paper: about 3.5")
     for yi, r in zip(y, rows):
-        c5 = r["per_decision"]["c5"]
-        lo, hi = c5["ci95"]
-        a.errorbar([c5["ratio"]], [yi], xerr=[[c5["ratio"] - lo], [hi - c5["ratio"]]], fmt="o", color="k",
-                   capsize=3)
+        for key, fmt, dy, label in (("per_decision", "o", 0.12, "150,000 decisions"),
+                                    ("equal_time", "s", -0.12, "at the baseline's game time")):
+            c5 = r.get(key, {}).get("c5")
+            if c5 is None or not all(math.isfinite(v) for v in (c5["ratio"], *c5["ci95"])):
+                continue
+            lo, hi = c5["ci95"]
+            a.errorbar([c5["ratio"]], [yi + dy], xerr=[[c5["ratio"] - lo], [hi - c5["ratio"]]], fmt=fmt,
+                       color="k" if key == "per_decision" else "tab:orange", capsize=3, ms=5,
+                       label=label if yi == y[0] else None)
     a.axvline(1.0, color="grey", lw=0.8, ls=":")
     a.set_xlabel("claim 5: total(N3+N7+N23) / total(N7)\n(95% CI; band: the paper's 3.5 ± 25%)")
     a.set_yticks(y, names)
     a.set_xlim(0, 4.6)
+    a.legend(loc="lower right", fontsize=7)
     mat = np.full((len(rows), len(SINGLE)), np.nan)
     raw = np.full((len(rows), len(SINGLE)), np.nan)
     for i, r in enumerate(rows):
