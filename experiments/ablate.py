@@ -270,7 +270,7 @@ def run_ablation(causes: Sequence[str] = DEFAULT_CAUSES, out: str | Path = "resu
     """
     t0 = time.perf_counter()
     bases = base_configs(runs, steps, seed, set_items, agents)
-    singles = [Cause()] + [parse_cause(c) for c in causes if parse_cause(c) != Cause()]
+    singles = list(dict.fromkeys([Cause()] + [parse_cause(c) for c in causes]))
     extras = [parse_cause(c) for c in extra] if pairs else []
     points_of(singles + extras, bases)  # every cause checked before any Ray work
     outcome = run_points(points_of(singles, bases), out, bases, workers=workers, address=address,
@@ -390,9 +390,8 @@ def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None) -> dic
     row: dict[str, Any] = {"cause": cause.name, "present": bool(data)}
     if not data:
         return row
-    cfg = store.manifest_config(out / cause.name / EXPERIMENTS[0]) if (
-        out / cause.name / EXPERIMENTS[0] / store.MANIFEST).is_file() else store.manifest_config(
-        out / cause.name / EXPERIMENTS[1])
+    d = next(out / cause.name / e for e in EXPERIMENTS if (out / cause.name / e / store.MANIFEST).is_file())
+    cfg = store.manifest_config(d)  # the game's clock is the same in both experiments
     dt = 1.0 / cfg.fps
     spd = cfg.frame_skip * dt
     row.update(fps=cfg.fps, frame_skip=cfg.frame_skip, seconds_per_decision=spd,

@@ -6,8 +6,7 @@ import pytest
 
 from envs.waterworld import GameParams, WaterWorldEnv
 from envs.waterworld import core
-from envs.waterworld.core import (ACTION_RIGHT, CKIND, CX, CY, DEAD_BOARD, PLAY_ON, WON, decide,
-                                  game_step)
+from envs.waterworld.core import ACTION_RIGHT, DEAD_BOARD, PLAY_ON, WON, decide, game_step
 
 P = GameParams()
 
