@@ -116,7 +116,8 @@ class HordePolicy:
                                 terminate=config.terminate, scale=config.scale,
                                 epsilon=config.epsilon, extent=p.extent, seed=seed, rng=rng,
                                 eoi_weights=(p.reward_good, p.reward_bad),
-                                velocity_max=config.velocity_max, num_eois=p.num_creeps)
+                                velocity_max=config.velocity_max, num_eois=p.num_creeps,
+                                learn_on=config.learn_on)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
@@ -125,12 +126,14 @@ class HordePolicy:
         self._base = np.zeros(num, dtype=np.int64)
         self._num_cells = np.zeros(num, dtype=np.int64)
         self._cell = np.zeros(num, dtype=np.int64)
+        self._v2 = np.ones(num, dtype=np.int64)  # V² of the learner's map: target = state // V²
         for i, name in enumerate(self.learner_names):
             map_name, k = env.learner_target(name)  # the env's public lookup
             m = names.index(map_name)
             self._base[i] = a.qoff[m]
             self._num_cells[i] = a.specs[m].num_targets
             self._cell[i] = k
+            self._v2[i] = a.specs[m].v ** 2
         self._get = itemgetter(*self.learner_names) if num > 1 else (
             lambda d, _n=self.learner_names[0]: (d[_n],))
         self._next_cell = itemgetter("next_cell")
@@ -195,6 +198,11 @@ class HordePolicy:
         else:
             transitions = None
             s_t = s_next
+        if learnt and self.config.learn_on == "cell_change":
+            # learn_on="cell_change": a learner learns only when its map's cell changed (the
+            # target part of its state, s // V², so a velocity change alone does not count)
+            moved = (self._s // self._v2) != (s_t // self._v2)
+            transitions = moved if transitions is None else transitions & moved
         if learnt:
             c_t = np.fromiter(self._get(rewards), np.float32, len(self.learner_names))
             a = self.agent

@@ -3,7 +3,7 @@
 ``run(game_params, agent_config, steps, seed)`` is a picklable pure function
 of its arguments (docs/contracts.md): it builds the game state and the agent,
 then hands everything to one numba loop that composes the game's kernels
-(``envs.waterworld.core.game_step`` / ``deal_board``) with the agent's
+(``envs.waterworld.core.decide`` / ``deal_board``) with the agent's
 (``horde.arbiter.act``, ``horde.learners.learn_from_body``,
 ``horde.arbiter.random_action``).  These are the very functions the
 Gymnasium env and ``NeoRLAgent.act`` / ``learn`` call one step at a time, with
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
+from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, decide
 from envs.waterworld.params import GameParams
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
@@ -48,6 +48,9 @@ class RunResult:
     """Wall time of the compiled loop (compilation excluded)."""
     agent: object | None = None
     """The trained agent when ``keep_agent=True``, else None."""
+    frames: int = 0
+    """Game frames played: ``steps`` decisions × ``frame_skip``, less the early ends (a win or
+    dead board ends a decision); the run's game time is ``frames / fps`` seconds."""
 
 
 @njit(cache=True, inline="always")
@@ -67,22 +70,24 @@ def _build_run_loop(salt):
     @njit(cache=True, **NO_REFCOUNT)
     def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, mi, mf, scales,
                  epsilon, alpha, gamma, terminate, w_good, w_bad, eois, st_tm1, kt_tm1, nst_tm1,
-                 st_t, kt_t, nst_t, es, ek, y, qtot, rewards):
-        """Play ``steps`` steps; returns (good, bad, resets, transitions).
+                 st_t, kt_t, nst_t, es, ek, y, qtot, rewards, only_on_change):
+        """Play ``steps`` decisions; returns (good, bad, resets, transitions, frames).
 
-        kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
+        kp: float64[9] game parameters; player: float64[4]; creeps: float64[C, 7]
         (dealt already); brownian: bool (then the table arguments are unused);
         q: float32[total]; mi, mf: the compiled map arrays (horde.maps); scales:
         float64[M]; alpha, gamma: float32; eois: float64[C, 3]; st_*, kt_*: int64[M, J]
         and nst_*: int64[M] the maps' streams before (tm1) / after (t) the step;
         es, ek: int64[M, C]; y: float32[max K], qtot: float64[4] scratch;
-        rewards: int8[steps] out.
+        rewards: int8[steps] out; only_on_change: bool, the agent's
+        ``learn_on="cell_change"``.
         """
         salt  # cache key (horde._jit): recompile when a kernel inlined here changes
         good = 0
         bad = 0
         resets = 0
         transitions = 0
+        frames = 0
         for t in range(steps):
             if brownian:
                 a = random_action(agent_rng)
@@ -91,20 +96,21 @@ def _build_run_loop(salt):
                 # writes st_tm1: the maps' streams before the move
                 a = act(q, mi, mf, player, eois, scales, epsilon, agent_rng, st_tm1, kt_tm1,
                         nst_tm1, es, ek, qtot)
-            reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
+            reward, g, b, status, f = decide(kp, player, creeps, a, game_rng)
+            frames += f
             if status != DEAD_BOARD:
                 transitions += 1
                 if not brownian:
                     # s' from the post-move body, before any new deal (docs/method.md)
-                    learn_from_body(q, mi, mf, player, eois, st_tm1, a, st_t, kt_t, nst_t,
-                                    alpha, gamma, terminate, y)
+                    learn_from_body(q, mi, mf, player, eois, st_tm1, kt_tm1, a, st_t, kt_t,
+                                    nst_t, alpha, gamma, terminate, y, only_on_change)
             if status != PLAY_ON:
                 resets += 1
                 deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
             rewards[t] = np.int8(reward)
             good += g
             bad += b
-        return good, bad, resets, transitions
+        return good, bad, resets, transitions, frames
 
     return run_loop
 
@@ -117,10 +123,11 @@ def _check_int8_rewards(p: GameParams) -> None:
     vals = (p.reward_good, p.reward_bad, p.reward_win)
     if any(float(v) != int(v) for v in vals):
         raise ValueError(f"run() records rewards as int8: rewards must be integers, got {vals}")
-    worst = p.num_creeps * max(abs(p.reward_good), abs(p.reward_bad)) + abs(p.reward_win)
+    worst = (p.frame_skip * p.num_creeps * max(abs(p.reward_good), abs(p.reward_bad))
+             + abs(p.reward_win))
     if worst > 127:
         raise ValueError(f"run() records rewards as int8: one step could pay up to {worst} "
-                         "(num_creeps * |capture reward| + |win|), more than 127")
+                         "(frame_skip * num_creeps * |capture reward| + |win|), more than 127")
 
 
 def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
@@ -160,6 +167,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         es, ek = (b[:0] for b in arrays.eoi_buffers())
         y = np.zeros(1, dtype=np.float32)
         alpha, gamma, terminate, epsilon = np.float32(0.1), np.float32(0.9), True, 0.0
+        only_on_change = False
     else:
         brownian = False
         q, mi, mf, scales = agent.q, agent.mi, agent.mf, agent.scales
@@ -168,16 +176,17 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         es, ek, y = agent._es, agent._ek, agent._y
         alpha, gamma = agent.alpha32, agent.gamma32
         terminate, epsilon = agent.config.terminate, float(agent.config.epsilon)
+        only_on_change = agent.config.learn_on == "cell_change"
     rewards = np.zeros(steps, dtype=np.int8)
 
     args = (kp, player, creeps, game_rng)
     rest = (brownian, agent.rng, q, mi, mf, scales, epsilon, alpha, gamma, terminate,
             float(game_params.reward_good), float(game_params.reward_bad), eois, st_tm1, kt_tm1,
             nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot)
-    run_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
+    run_loop(*args, 0, *rest, rewards, only_on_change)  # zero steps: loads / compiles, draws nothing
     t0 = time.perf_counter()
-    good, bad, resets, transitions = run_loop(*args, steps, *rest, rewards)
+    good, bad, resets, transitions, frames = run_loop(*args, steps, *rest, rewards, only_on_change)
     seconds = time.perf_counter() - t0
     agent.steps += int(transitions)
     return RunResult(reward=rewards, good=int(good), bad=int(bad), resets=int(resets),
-                     seconds=seconds, agent=agent if keep_agent else None)
+                     seconds=seconds, agent=agent if keep_agent else None, frames=int(frames))

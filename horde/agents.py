@@ -17,6 +17,7 @@ on the grid.  Observation layout (docs/contracts.md): float64
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import asdict, dataclass, fields
 
@@ -30,6 +31,23 @@ from horde.nres import MapSet
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 BROWNIAN = "brownian"
+
+
+class LearnOn(str, enum.Enum):
+    """When a map's learners learn."""
+
+    STEP = "step"
+    """Every step with a body transition (neorl-method.md; the default)."""
+    CELL_CHANGE = "cell_change"
+    """Only on steps where the body's cell in that map changed (an event-driven horde)."""
+
+    @classmethod
+    def parse(cls, value) -> "LearnOn":
+        try:
+            return cls(value)
+        except ValueError:
+            raise ValueError(f"learn_on={value!r}: must be one of "
+                             f"{', '.join(repr(e.value) for e in cls)}") from None
 
 
 def agent_generator(seed) -> np.random.Generator:
@@ -75,6 +93,8 @@ class AgentConfig:
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
     velocity_max: float = VELOCITY_MAX
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix ``v<V>``, > 0."""
+    learn_on: str = "step"
+    """``step`` (every transition) or ``cell_change`` (a map learns only when its cell changed)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -105,6 +125,10 @@ class AgentConfig:
         except ValueError as exc:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "scale", sc.value)
+        try:
+            object.__setattr__(self, "learn_on", LearnOn.parse(self.learn_on).value)
+        except ValueError as exc:
+            raise ValueError(f"AgentConfig.{exc}") from None
 
     @property
     def is_brownian(self) -> bool:
@@ -201,11 +225,12 @@ class NeoRLAgent:
     def __init__(self, resolutions=(3, 7, 23), alpha=0.1, gamma=0.9, terminate=True,
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
                  rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
-                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8):
+                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
+                 learn_on="step"):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
-                                  velocity_max=velocity_max)
+                                  velocity_max=velocity_max, learn_on=learn_on)
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -447,9 +472,10 @@ class NeoRLAgent:
         self._check_body(float(body_t[0]), float(body_t[1]), "the next observation")
         # s: the streams at decision time (the same kernel act ran).
         arbiter.observe_streams(self.mi, self.mf, obs, eois, self._st, self._kt, self._nst)
-        learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, a,
+        learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, self._kt, a,
                                  self._st_t, self._kt_t, self._nst_t, self.alpha32, self.gamma32,
-                                 self.config.terminate, self._y)
+                                 self.config.terminate, self._y,
+                                 self.config.learn_on == LearnOn.CELL_CHANGE)
         self.steps += 1
         return True
 
@@ -475,7 +501,8 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
     return NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
                       extent=_board_extent(extent), seed=seed, eoi_weights=eoi_weights,
-                      velocity_max=config.velocity_max, num_eois=num_eois)
+                      velocity_max=config.velocity_max, num_eois=num_eois,
+                      learn_on=config.learn_on)
 
 
 def _board_params(board):

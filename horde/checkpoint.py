@@ -191,6 +191,6 @@ def load(path):
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
                            eoi_weights=weights, tables=tables,
-                           velocity_max=config.velocity_max)
+                           velocity_max=config.velocity_max, learn_on=config.learn_on)
     agent.steps = steps
     return agent

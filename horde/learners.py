@@ -144,20 +144,26 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, termina
 
 
 @njit(cache=True, inline="always")
-def learn_streams(q, mi, st_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y):
+def learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
+                  only_on_change=False):
     """Update every learner of every map from the step's streams (one body transition).
 
     q: float32[total] flat tables; mi: int64[M, 6] the compiled map arrays
     (horde.maps); st_tm1, st_t: int64[M, J] each stream's state before / after;
-    kt_t: int64[M, J] the target each stream is in after the step; nst: int64[M]
-    streams per map (1 for place maps); a_tm1: int64 thrust; alpha, gamma: float32;
-    terminate: bool; y: float32[>= max K] scratch. Streams in order, each update
-    reading the table as the previous one left it.
+    kt_tm1, kt_t: int64[M, J] the target each stream is in before / after the step;
+    nst: int64[M] streams per map (1 for place maps); a_tm1: int64 thrust; alpha,
+    gamma: float32; terminate: bool; y: float32[>= max K] scratch. Streams in order,
+    each update reading the table as the previous one left it. only_on_change: bool,
+    ``learn_on="cell_change"`` (an event-driven learner): a stream whose target cell
+    did not change (a place map: the body stayed in its cell, whatever its velocity)
+    teaches nothing.
     """
     for m in range(mi.shape[0]):
         base = mi[m, MI_QOFF]
         k = mi[m, MI_K]
         for j in range(nst[m]):
+            if only_on_change and kt_tm1[m, j] == kt_t[m, j]:
+                continue
             update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], alpha, gamma,
                        terminate, y)
 
@@ -186,8 +192,8 @@ def learn_learners(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamm
 
 def _build_learn_from_body(salt):
     @njit(cache=True, inline="always")
-    def learn_from_body(q, mi, mf, body_t, eois_t, st_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma,
-                        terminate, y):
+    def learn_from_body(q, mi, mf, body_t, eois_t, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha,
+                        gamma, terminate, y, only_on_change=False):
         """learn_streams with the streams after the step observed from the body and EoIs.
 
         body_t: float64[>= 4] the body's post-move (x, y, vx, vy), read before any board
@@ -196,7 +202,8 @@ def _build_learn_from_body(salt):
         """
         salt  # cache key (horde._jit): recompile when a modality's kernels change
         observe_streams(mi, mf, body_t, eois_t, st_t, kt_t, nst)
-        learn_streams(q, mi, st_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y)
+        learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
+                      only_on_change)
 
     return learn_from_body
 

@@ -70,7 +70,7 @@ def test_compiled_update_equals_scalar_learners_exactly(maps, alpha, gamma, term
                else np.r_[rng.uniform(-10, 110, 2), rng.normal(0, 400, 2)])
         a = int(rng.integers(0, 4))
         observe_streams(arrays.mi, arrays.mf, body, eois, st_tm1, kt_tm1, nst_tm1)
-        learn_from_body(q, arrays.mi, arrays.mf, nxt, eois, st_tm1, a, st_t, kt_t, nst_t,
+        learn_from_body(q, arrays.mi, arrays.mf, nxt, eois, st_tm1, kt_tm1, a, st_t, kt_t, nst_t,
                         np.float32(alpha), np.float32(gamma), terminate, y)
         for m, sp in enumerate(specs):
             s0, _ = plain_state(sp, *body, ex, ey, vmax)
@@ -117,7 +117,7 @@ def _corridor_sweeps(n, gamma, terminate, sweeps):
             for a, d in moves.items():
                 s_tm1[0, 0], s_t[0, 0] = s, min(max(s + d, 0), n - 1)
                 k_t[0, 0] = s_t[0, 0]
-                learn_streams(q, arrays.mi, s_tm1, a, s_t, k_t, nst, np.float32(0.5),
+                learn_streams(q, arrays.mi, s_tm1, s_tm1, a, s_t, k_t, nst, np.float32(0.5),
                               np.float32(gamma), terminate, y)
     return map_table(q, qoff, 0, n), moves
 
