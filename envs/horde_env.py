@@ -158,7 +158,8 @@ class WaterWorldHordeEnv(ParallelEnv):
     Truncation      every agent at ``max_cycles`` steps (default 150,000, the paper's
                     run length; None: never).
     Info            arbiter: ``captured_good``, ``captured_bad``, ``board_reset``,
-                    ``transition``, ``player_before_reset`` (as the Gymnasium env), and
+                    ``transition``, ``player_before_reset``, ``eois_before_reset``
+                    (as the Gymnasium env), and
                     ``learner_actions`` (``int64[L]``). learner: a read-only
                     :class:`LearnerInfo` (``next_cell``: the learner's s', its
                     observation of the post-move body; ``transition``, ``board_reset``).
@@ -197,7 +198,8 @@ class WaterWorldHordeEnv(ParallelEnv):
         self.maps = maps_name(self.specs)
         self.resolutions = tuple(sp.n for sp in self.specs)
         self.mapset = MapSet(self.specs, params.extent)
-        self._arrays = MapArrays(self.specs, Board(params.extent, velocity_max), params.num_creeps)
+        self._arrays = MapArrays(self.specs, Board(params.extent, velocity_max, params.radius),
+                                 params.num_creeps)
         self.velocity_max = self._arrays.board.velocity_max
         self.render_grid = render_grid
         self._grid()  # a bad grid is a construction error, not a late render error
@@ -211,6 +213,7 @@ class WaterWorldHordeEnv(ParallelEnv):
         self._creeps = np.zeros((params.num_creeps, 7), dtype=np.float64)
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
         self._info = np.zeros(6, dtype=np.float64)
+        self._seen = np.zeros((params.num_creeps, 2), dtype=np.float64)  # EoIs after the step
         self._body_t = np.zeros(4, dtype=np.float64)
         # The EoIs as the maps read them: rows (x, y, kind) of the observation (a view).
         self._eois = self._obs[4:].reshape(params.num_creeps, 3)
@@ -343,9 +346,10 @@ class WaterWorldHordeEnv(ParallelEnv):
         return self._cycles
 
     # -- the API -----------------------------------------------------------------
-    def _observe(self, body, st, kt, nst) -> None:
+    def _observe(self, body, st, kt, nst, eois=None) -> None:
         """Every map's streams for the body (x, y, vx, vy) and the EoIs (horde.maps)."""
-        observe_streams(self._arrays.mi, self._arrays.mf, body, self._eois, st, kt, nst)
+        observe_streams(self._arrays.mi, self._arrays.mf, body,
+                        self._eois if eois is None else eois, st, kt, nst)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None or self._rng is None:
@@ -397,11 +401,12 @@ class WaterWorldHordeEnv(ParallelEnv):
         # of the post-move body (before any new deal: s', what pays), then of the body as
         # observed. Plain calls of the kernels, so no compiled cache here can go stale.
         reward, status = env_step(self._kp, self._player, self._creeps, action, self._rng,
-                                  self._continuing, self._obs, self._info)
+                                  self._continuing, self._obs, self._info, self._seen)
         body_t = self._body_t
         body_t[0], body_t[1], body_t[2], body_t[3] = (self._info[0], self._info[1],
                                                       self._info[4], self._info[5])
-        self._observe(body_t, self._st_t, self._kt_t, self._nst_t)
+        # s': the post-move body and the EoIs as the streams see them, before any new deal
+        self._observe(body_t, self._st_t, self._kt_t, self._nst_t, self._seen)
         self._observe(self._player, self._st, self._kt, self._nst)
         self._cycles += 1
         transition = status != DEAD_BOARD
@@ -449,6 +454,7 @@ class WaterWorldHordeEnv(ParallelEnv):
         infos[ARBITER] = {"captured_good": int(self._info[2]), "captured_bad": int(self._info[3]),
                           "board_reset": board_reset, "transition": transition,
                           "player_before_reset": body_t.copy(),
+                          "eois_before_reset": self._seen.copy(),
                           "learner_actions": self.learner_actions}
         if self.render_mode == "human":
             self.render()

@@ -76,6 +76,14 @@ def _build_kernels(salt):
 horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter"))
 
 
+def _learner_arrays(agent, rows):
+    """(base, num_cells, cell): int64[L] each, for learners given as (name, map m, target k)."""
+    base = np.array([agent.qoff[m] for _, m, _ in rows], dtype=np.int64)
+    cells = np.array([agent.specs[m].num_targets for _, m, _ in rows], dtype=np.int64)
+    cell = np.array([k for _, _, k in rows], dtype=np.int64)
+    return base, cells, cell
+
+
 class HordePolicy:
     """NeoRL's horde as a PettingZoo policy for :class:`envs.horde_env.WaterWorldHordeEnv`.
 
@@ -114,25 +122,40 @@ class HordePolicy:
         self.config = config
         self.agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                                 terminate=config.terminate, scale=config.scale,
-                                epsilon=config.epsilon, extent=p.extent, seed=seed, rng=rng,
+                                epsilon=config.epsilon, extent=p, seed=seed, rng=rng,
                                 eoi_weights=(p.reward_good, p.reward_bad),
                                 velocity_max=config.velocity_max, num_eois=p.num_creeps)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
-        num = len(self.learner_names)
         names = [sp.name for sp in a.specs]
-        self._base = np.zeros(num, dtype=np.int64)
-        self._num_cells = np.zeros(num, dtype=np.int64)
-        self._cell = np.zeros(num, dtype=np.int64)
-        for i, name in enumerate(self.learner_names):
+        # Learners of the body's one stream (place cells) observe one state and read s' from
+        # their observation; learners of maps with a stream per creep (object-vector cells)
+        # observe C states and always read s' from their info: two groups.
+        one, multi = [], []
+        for name in self.learner_names:
             map_name, k = env.learner_target(name)  # the env's public lookup
             m = names.index(map_name)
-            self._base[i] = a.qoff[m]
-            self._num_cells[i] = a.specs[m].num_targets
-            self._cell[i] = k
-        self._get = itemgetter(*self.learner_names) if num > 1 else (
-            lambda d, _n=self.learner_names[0]: (d[_n],))
+            mod = a.specs[m].modality
+            per_eoi = mod.reads_eois or mod.streams(p.num_creeps) > 1
+            (multi if per_eoi else one).append((name, m, k))
+        self._one = [name for name, _, _ in one]
+        self._multi = [name for name, _, _ in multi]
+        self._base, self._num_cells, self._cell = _learner_arrays(a, one)
+        self._streams = p.num_creeps
+        self._m_base, self._m_num_cells, self._m_cell = _learner_arrays(a, multi)
+        # the target a stream's state is in: its base state (s // V², horde.velocity)
+        self._m_vv = np.array([a.specs[m].v ** 2 for _, m, _ in multi], dtype=np.int64)
+        # act(): each learner answers for one state (a multi-stream learner for its first)
+        self._act_base = np.concatenate([self._base, self._m_base])
+        self._act_cells = np.concatenate([self._num_cells, self._m_num_cells])
+        self._act_cell = np.concatenate([self._cell, self._m_cell])
+        self._act_names = self._one + self._multi
+        num = len(self._act_names)
+        self._get = itemgetter(*self._one) if len(self._one) > 1 else (
+            (lambda d, _n=self._one[0]: (d[_n],)) if self._one else (lambda d: ()))
+        self._get_multi = itemgetter(*self._multi) if len(self._multi) > 1 else (
+            (lambda d, _n=self._multi[0]: (d[_n],)) if self._multi else (lambda d: ()))
         self._next_cell = itemgetter("next_cell")
         self._transition = itemgetter("transition")
         self._w_good, self._w_bad = float(p.reward_good), float(p.reward_bad)
@@ -142,17 +165,30 @@ class HordePolicy:
         self._changed = np.zeros(num, dtype=np.int64)
         self._actions = dict.fromkeys(self.agent_names, 0)
         self._qtot = np.zeros(NUM_THRUSTS, dtype=np.float64)
-        self._s = None  # each learner's current observation (its cell)
+        self._s = None  # each one-stream learner's current observation (its state)
+        self._ms = None  # each multi-stream learner's observation: int64[L_multi, C]
+        self._s_act = None  # the state each learner answers for in act()
         self._a = None  # the thrust the arbiter sent
 
     # -- reading the dicts -------------------------------------------------------
     def _cells(self, observations) -> np.ndarray:
-        """int64[L]: each learner's own observation (its map's cell of the body)."""
-        return np.fromiter(self._get(observations), np.int64, len(self.learner_names))
+        """int64[L_one]: each one-stream learner's own observation (its map's state of the body)."""
+        return np.fromiter(self._get(observations), np.int64, len(self._one))
+
+    def _stream_states(self, values) -> np.ndarray:
+        """int64[L_multi, C]: the multi-stream learners' own observations (or s')."""
+        if not self._multi:
+            return np.zeros((0, self._streams), dtype=np.int64)
+        return np.array(values, dtype=np.int64).reshape(len(self._multi), self._streams)
+
+    def _observe(self, observations) -> None:
+        self._s = self._cells(observations)
+        self._ms = self._stream_states(self._get_multi(observations))
+        self._s_act = np.concatenate([self._s, self._ms[:, 0]]) if self._multi else self._s
 
     def reset(self, observations, infos=None) -> None:
         """Start an episode from the reset observations (the tables are kept)."""
-        self._s = self._cells(observations)
+        self._observe(observations)
         self._a = None
 
     def act(self, observations) -> dict:
@@ -162,11 +198,12 @@ class HordePolicy:
         a = self.agent
         action, n = horde_act(observations[ARBITER], self._w_good, self._w_bad, self._eois,
                               a.q, a.mi, a.mf, a.scales, a.config.epsilon, a.rng, a._st, a._kt,
-                              a._nst, a._es, a._ek, self._qtot, self._base, self._num_cells,
-                              self._cell, self._s, self._learner_actions, self._changed)
+                              a._nst, a._es, a._ek, self._qtot, self._act_base,
+                              self._act_cells, self._act_cell, self._s_act,
+                              self._learner_actions, self._changed)
         actions = self._actions
         if n:
-            names = self.learner_names
+            names = self._act_names
             la = self._learner_actions
             actions.update([(names[i], int(la[i])) for i in self._changed[:n].tolist()]
                            if n < 64 else zip(names, la.tolist()))
@@ -182,34 +219,70 @@ class HordePolicy:
         """
         if self._a is None:
             raise RuntimeError("learn() before act(): the body's thrust is unknown")
-        s_next = self._cells(observations)
+        s_tm1, ms_tm1 = self._s, self._ms
         body = infos[ARBITER]
-        learnt = True
-        if body["board_reset"] or not body["transition"]:
-            # Only on these steps does a learner's s' (its info) differ from its observation.
-            learner_infos = self._get(infos)
-            transitions = np.fromiter(map(self._transition, learner_infos), np.bool_,
-                                      len(learner_infos))
-            s_t = np.fromiter(map(self._next_cell, learner_infos), np.int64, len(learner_infos))
-            learnt = bool(transitions.any())
-        else:
-            transitions = None
-            s_t = s_next
-        if learnt:
-            c_t = np.fromiter(self._get(rewards), np.float32, len(self.learner_names))
-            a = self.agent
-            if transitions is None or transitions.all():
-                learn_learners(a.q, self._base, self._num_cells, self._cell, self._s,
-                                self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate)
+        learnt = False
+        a = self.agent
+        if self._one:
+            learnt = True
+            s_next = self._cells(observations)
+            if body["board_reset"] or not body["transition"]:
+                # Only on these steps does a learner's s' (its info) differ from its observation.
+                learner_infos = self._get(infos)
+                transitions = np.fromiter(map(self._transition, learner_infos), np.bool_,
+                                          len(learner_infos))
+                s_t = np.fromiter(map(self._next_cell, learner_infos), np.int64,
+                                  len(learner_infos))
+                learnt = bool(transitions.any())
             else:
-                keep = np.flatnonzero(transitions)
-                learn_learners(a.q, self._base[keep], self._num_cells[keep], self._cell[keep],
-                                self._s[keep], self._a, s_t[keep], c_t[keep], a.alpha32,
-                                a.gamma32, a.config.terminate)
+                transitions = None
+                s_t = s_next
+            if learnt:
+                c_t = np.fromiter(self._get(rewards), np.float32, len(self._one))
+                if transitions is None or transitions.all():
+                    learn_learners(a.q, self._base, self._num_cells, self._cell, s_tm1,
+                                   self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate)
+                else:
+                    keep = np.flatnonzero(transitions)
+                    learn_learners(a.q, self._base[keep], self._num_cells[keep],
+                                   self._cell[keep], s_tm1[keep], self._a, s_t[keep], c_t[keep],
+                                   a.alpha32, a.gamma32, a.config.terminate)
+        if self._multi:
+            learnt = self._learn_streams(ms_tm1, rewards, infos) or learnt
+        if learnt:
             a.steps += 1
-        self._s = s_next
+        self._observe(observations)
         self._a = None
         return learnt
+
+    def _learn_streams(self, ms_tm1, rewards, infos) -> bool:
+        """The multi-stream learners: stream j of learner i is one transition (s_ij, a, s_ij')
+        with cumulant [target(s_ij') == k_i]; learner i's streams in creep order, as the
+        fast loop's stream-major order gives them (learner i touches its column only).
+        s' is the learner's info ``next_cell`` (a caught creep where it was caught), its
+        reward the number of its streams that entered its target (checked)."""
+        learner_infos = self._get_multi(infos)
+        transitions = np.fromiter(map(self._transition, learner_infos), np.bool_,
+                                  len(learner_infos))
+        if not transitions.any():
+            return False
+        ms_t = self._stream_states(list(map(self._next_cell, learner_infos)))
+        hit = (ms_t // self._m_vv[:, None]) == self._m_cell[:, None]  # [L, C] cumulants
+        paid = np.fromiter(self._get_multi(rewards), np.float64, len(self._multi))
+        if not np.array_equal(hit.sum(axis=1), paid):
+            raise ValueError("a multi-stream learner's reward is not the number of its streams "
+                             "that entered its target: the rewards are not the env's")
+        keep = np.flatnonzero(transitions)
+        c = self._streams
+        # stream-major: (j, i) for j in streams for i in learners
+        idx = np.tile(keep, c)
+        j = np.repeat(np.arange(c), keep.size)
+        a = self.agent
+        learn_learners(a.q, self._m_base[idx], self._m_num_cells[idx], self._m_cell[idx],
+                       np.ascontiguousarray(ms_tm1[idx, j]), self._a,
+                       np.ascontiguousarray(ms_t[idx, j]), hit[idx, j].astype(np.float32),
+                       a.alpha32, a.gamma32, a.config.terminate)
+        return True
 
     @property
     def qtot(self) -> np.ndarray:

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
+from envs.waterworld.core import (CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step,
+                                  seen_after_step)
 from envs.waterworld.params import GameParams
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
@@ -66,14 +67,16 @@ def _build_run_loop(salt):
     # counting is switched off: see horde._jit.NO_REFCOUNT.
     @njit(cache=True, **NO_REFCOUNT)
     def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, mi, mf, scales,
-                 epsilon, alpha, gamma, terminate, w_good, w_bad, eois, st_tm1, kt_tm1, nst_tm1,
-                 st_t, kt_t, nst_t, es, ek, y, qtot, rewards):
+                 epsilon, alpha, gamma, terminate, w_good, w_bad, eois, eois_t, reads_eois,
+                 st_tm1, kt_tm1, nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot, rewards):
         """Play ``steps`` steps; returns (good, bad, resets, transitions).
 
         kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
         (dealt already); brownian: bool (then the table arguments are unused);
         q: float32[total]; mi, mf: the compiled map arrays (horde.maps); scales:
-        float64[M]; alpha, gamma: float32; eois: float64[C, 3]; st_*, kt_*: int64[M, J]
+        float64[M]; alpha, gamma: float32; eois: float64[C, 3]; eois_t: float64[C, 2] the
+        creeps after the step as the streams see them (filled when reads_eois: a map's
+        streams read them, core.seen_after_step); st_*, kt_*: int64[M, J]
         and nst_*: int64[M] the maps' streams before (tm1) / after (t) the step;
         es, ek: int64[M, C]; y: float32[max K], qtot: float64[4] scratch;
         rewards: int8[steps] out.
@@ -95,8 +98,11 @@ def _build_run_loop(salt):
             if status != DEAD_BOARD:
                 transitions += 1
                 if not brownian:
-                    # s' from the post-move body, before any new deal (docs/method.md)
-                    learn_from_body(q, mi, mf, player, eois, st_tm1, a, st_t, kt_t, nst_t,
+                    # s' from the post-move body and the EoIs where the streams see them
+                    # (a caught creep where it was caught), before any new deal
+                    if reads_eois:
+                        seen_after_step(kp, player, eois, creeps, eois_t)
+                    learn_from_body(q, mi, mf, player, eois_t, st_tm1, a, st_t, kt_t, nst_t,
                                     alpha, gamma, terminate, y)
             if status != PLAY_ON:
                 resets += 1
@@ -149,6 +155,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
 
     agent = make_agent(agent_config, game_params, int(seed))
     eois = np.zeros((game_params.num_creeps, 3), dtype=np.float64)
+    eois_t = np.zeros((game_params.num_creeps, 2), dtype=np.float64)
     qtot = np.zeros(4, dtype=np.float64)
     if isinstance(agent, BrownianAgent):
         brownian = True
@@ -160,6 +167,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         es, ek = (b[:0] for b in arrays.eoi_buffers())
         y = np.zeros(1, dtype=np.float32)
         alpha, gamma, terminate, epsilon = np.float32(0.1), np.float32(0.9), True, 0.0
+        reads_eois = False
     else:
         brownian = False
         q, mi, mf, scales = agent.q, agent.mi, agent.mf, agent.scales
@@ -168,12 +176,13 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         es, ek, y = agent._es, agent._ek, agent._y
         alpha, gamma = agent.alpha32, agent.gamma32
         terminate, epsilon = agent.config.terminate, float(agent.config.epsilon)
+        reads_eois = agent.arrays.reads_eois
     rewards = np.zeros(steps, dtype=np.int8)
 
     args = (kp, player, creeps, game_rng)
     rest = (brownian, agent.rng, q, mi, mf, scales, epsilon, alpha, gamma, terminate,
-            float(game_params.reward_good), float(game_params.reward_bad), eois, st_tm1, kt_tm1,
-            nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot)
+            float(game_params.reward_good), float(game_params.reward_bad), eois, eois_t,
+            reads_eois, st_tm1, kt_tm1, nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot)
     run_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
     t0 = time.perf_counter()
     good, bad, resets, transitions = run_loop(*args, steps, *rest, rewards)

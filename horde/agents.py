@@ -210,7 +210,9 @@ class NeoRLAgent:
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
         self.ns = self.mapset.ns
-        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max),
+        params = _board_params(extent)
+        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max,
+                                                  None if params is None else params.radius),
                                 num_eois)
         self.mi, self.mf, self.qoff = self.arrays.mi, self.arrays.mf, self.arrays.qoff
         total = self.arrays.total_floats
@@ -246,8 +248,13 @@ class NeoRLAgent:
 
     def _resize_eois(self, c: int) -> None:
         self._eois = np.zeros((c, 3), dtype=np.float64)  # the API door's EoI buffer
+        self._eois_t = np.zeros((c, 3), dtype=np.float64)  # the EoIs after the step
         self._es, self._ek = self.arrays.eoi_buffers(c)
         self._body_t = np.zeros(4, dtype=np.float64)
+        if self._st.shape[1] < self.arrays.stream_buffers(c)[0].shape[1]:
+            # maps with one stream per EoI: the kernels write C streams
+            self._st, self._kt, self._nst = self.arrays.stream_buffers(c)
+            self._st_t, self._kt_t, self._nst_t = self.arrays.stream_buffers(c)
 
     # -- config ---------------------------------------------------------------
     @property
@@ -334,7 +341,7 @@ class NeoRLAgent:
         if given.size not in (2, 4):
             raise ValueError(f"body must be (x, y) or (x, y, vx, vy), got {body!r}")
         b[:given.size] = given
-        st, kt, nst = self.arrays.stream_buffers()
+        st, kt, nst = self.arrays.stream_buffers(e.shape[0])
         es, ek = self.arrays.eoi_buffers(e.shape[0])
         out = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
         arbiter.observe_streams(self.mi, self.mf, b, e, st, kt, nst)
@@ -365,7 +372,7 @@ class NeoRLAgent:
         mi = np.ascontiguousarray(self.mi[pos])
         mf = np.ascontiguousarray(self.mf[pos])
         scales = np.ascontiguousarray(self.scales[pos])
-        st, kt, nst = (b[pos] for b in self.arrays.stream_buffers())
+        st, kt, nst = (b[pos] for b in self.arrays.stream_buffers(e.shape[0]))
         es, ek = (b[pos] for b in self.arrays.eoi_buffers(e.shape[0]))
         ex, ey = self.extent
         out = np.zeros((r, r, learners.NUM_THRUSTS), dtype=np.float64)
@@ -420,6 +427,8 @@ class NeoRLAgent:
         nothing is learnt; ``info["board_reset"]`` True means next_observation
         already shows the new board, so s' is read from ``info["player_before_reset"]``
         (the post-move x, y, vx, vy), never the centre the reset put the player at.
+        Maps whose streams read the creeps (object-vector cells) read them after the step
+        from ``info["eois_before_reset"]`` (a caught creep where it was caught), always.
         Returns whether a transition was learnt.
         """
         if info is not None and not info.get("transition", True):
@@ -439,11 +448,24 @@ class NeoRLAgent:
                                  "with a velocity suffix need the post-move velocity")
             body_t[:] = 0.0
             body_t[:min(4, before.size)] = before[:4]
-            eois_t = eois  # the streams' EoIs after the step (place maps do not read them)
         else:
             nxt = np.asarray(next_observation, dtype=np.float64)
             body_t[:] = nxt[:4]
-            eois_t = eois
+        eois_t = eois  # place maps do not read the EoIs after the step
+        if self.arrays.reads_eois:
+            # The streams' s': each creep where the step left it, a caught one where it was
+            # caught (not where it respawned), before any reset: the env's info says so.
+            seen = None if info is None else info.get("eois_before_reset")
+            if seen is None:
+                raise ValueError(f"{self.name} reads the creeps after the step: learn() needs the "
+                                 "env's info with 'eois_before_reset' (float64[C, 2], a caught "
+                                 "creep where it was caught)")
+            seen = np.asarray(seen, dtype=np.float64)
+            if seen.shape != (eois.shape[0], 2):
+                raise ValueError(f"info['eois_before_reset'] must be float64[{eois.shape[0]}, 2] "
+                                 f"(x, y per creep), got shape {seen.shape}")
+            eois_t = self._eois_t
+            eois_t[:, :2] = seen
         self._check_body(float(body_t[0]), float(body_t[1]), "the next observation")
         # s: the streams at decision time (the same kernel act ran).
         arbiter.observe_streams(self.mi, self.mf, obs, eois, self._st, self._kt, self._nst)
@@ -474,7 +496,8 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
         return BrownianAgent(seed=seed)
     return NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
-                      extent=_board_extent(extent), seed=seed, eoi_weights=eoi_weights,
+                      extent=extent if params is not None else _board_extent(extent), seed=seed,
+                      eoi_weights=eoi_weights,
                       velocity_max=config.velocity_max, num_eois=num_eois)
 
 

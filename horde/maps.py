@@ -17,7 +17,8 @@ Compiled map arrays (one row per map, built by :class:`MapArrays`):
 
 ``mi: int64[M, 6]``  kind, n (resolution), V (velocity cells per axis), K (targets),
                      S (states), qoff (where its table starts in the flat buffer)
-``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0)
+``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0), object-vector
+                     cells (E_x, E_y, vmax, 0) (``horde.object_vector``)
 
 Streams buffers are ``int64[M, max streams]``; EoI buffers ``int64[M, C]``.
 """
@@ -32,29 +33,40 @@ from horde._jit import source_salt
 from horde.modality import MapSpec, as_specs
 from horde.place import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_K, MI_KIND, MI_N, MI_QOFF, MI_S,
                          MI_V, PLACE, place_readout, place_streams)
+from horde.object_vector import OBJECT_VECTOR, ov_readout, ov_streams
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 __all__ = ["MI_KIND", "MI_N", "MI_V", "MI_K", "MI_S", "MI_QOFF", "MF_EX", "MF_EY", "MF_VMAX",
            "MF_AUX", "KERNEL_MODULES", "Board", "MapArrays", "observe_streams", "observe_eois"]
 
-KERNEL_MODULES = ("horde.nres", "horde.velocity", "horde.place", "horde.maps")
+KERNEL_MODULES = ("horde.nres", "horde.velocity", "horde.place", "horde.object_vector",
+                  "horde.maps")
 """The files whose compiled code the dispatchers inline: the cache key of every kernel
 that calls them (``horde._jit``). A new modality adds its module here."""
 
 
 @dataclass(frozen=True)
 class Board:
-    """What the modalities read of the board: the player's square and the velocity range.
+    """What the modalities read of the board: the player's square, the velocity range, r.
 
     extent: (ex, ey) = (W - 2r, H - 2r), the square the body's capture-box centre lives
-    in (``GameParams.extent``); velocity_max: pixels/s, the velocity grid's half-width.
+    in (``GameParams.extent``); velocity_max: pixels/s, the velocity grid's half-width;
+    radius: the creeps' radius r in pixels (``GameParams.radius``), by default the one
+    the game's rule r = round(0.047 W) gives the board of this extent
+    (:func:`board_radius`). Object-vector maps read W - r = ex + r and H - r = ey + r.
     """
 
     extent: tuple[float, float] = (226.0, 226.0)
     velocity_max: float = VELOCITY_MAX
+    radius: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "velocity_max", check_velocity_max(self.velocity_max))
+        r = board_radius(self.extent) if self.radius is None else self.radius
+        if isinstance(r, bool) or not isinstance(r, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(r) or r < 0:
+            raise ValueError(f"Board.radius={self.radius!r}: must be a number of pixels >= 0")
+        object.__setattr__(self, "radius", float(r))
 
     @property
     def ex(self) -> float:
@@ -63,6 +75,23 @@ class Board:
     @property
     def ey(self) -> float:
         return float(self.extent[1])
+
+
+def board_radius(extent) -> float:
+    """The creeps' radius r of the board whose player square is ``extent``: the game's rule.
+
+    r = round(0.047 W) depends on W only (PLE), so W is the smallest width with
+    W - 2r >= ex (``GameParams.extent``), as ``experiments.inspection.board_size`` finds it.
+    """
+    from envs.waterworld.params import GameParams
+
+    ex = float(extent[0])
+    if not np.isfinite(ex) or ex <= 0:
+        raise ValueError(f"extent must be a pair of positive floats (ex, ey), got {extent!r}")
+    w = max(32, int(ex))
+    while GameParams(width=w).extent[0] < ex:
+        w += 1
+    return float(GameParams(width=w).radius)
 
 
 class MapArrays:
@@ -86,16 +115,25 @@ class MapArrays:
         self.num_eois = int(num_eois)
         self.max_streams = max(s.modality.streams(self.num_eois) for s in self.specs)
         self.max_targets = max(s.num_targets for s in self.specs)
+        self.reads_eois = any(s.modality.reads_eois for s in self.specs)
+        """Whether a map's streams read the EoIs after the step (then the doors pass them)."""
 
     @property
     def total_floats(self) -> int:
         return int(self.qoff[-1])
 
-    def stream_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Fresh (st, kt, nst): int64[M, max streams] twice and int64[M]."""
+    def stream_buffers(self, num_eois: int | None = None
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fresh (st, kt, nst): int64[M, max streams] twice and int64[M].
+
+        num_eois: the EoIs the streams are observed from (default: this set's), which
+        sets the width for maps with one stream per EoI (the kernels write C of them).
+        """
         m = len(self.specs)
-        return (np.zeros((m, self.max_streams), dtype=np.int64),
-                np.zeros((m, self.max_streams), dtype=np.int64), np.zeros(m, dtype=np.int64))
+        j = self.max_streams if num_eois is None else max(
+            s.modality.streams(int(num_eois)) for s in self.specs)
+        return (np.zeros((m, j), dtype=np.int64), np.zeros((m, j), dtype=np.int64),
+                np.zeros(m, dtype=np.int64))
 
     def eoi_buffers(self, num_eois: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Fresh (es, ek): int64[M, C]."""
@@ -112,13 +150,16 @@ def _build(salt):
         kind = mi[m, MI_KIND]
         if kind == PLACE:
             return place_streams(mi, mf, m, body, st, kt)
+        if kind == OBJECT_VECTOR:
+            return ov_streams(mi, mf, m, body, eois, st, kt)
         return 0
 
     @njit(cache=True, inline="always")
     def observe_streams(mi, mf, body, eois, st, kt, nst):
         """Every map's streams: ``nst[m]`` of them in ``st[m, :]`` (states), ``kt[m, :]`` (targets).
 
-        body: float64[>= 4] (x, y, vx, vy); eois: float64[C, >= 3] rows (x, y, w).
+        body: float64[>= 4] (x, y, vx, vy); eois: float64[C, >= 2] rows (x, y[, w]): the
+        EoIs as the streams see them (after a step: where a caught creep was caught).
         """
         salt  # cache key (horde._jit)
         for m in range(mi.shape[0]):
@@ -135,6 +176,8 @@ def _build(salt):
             kind = mi[m, MI_KIND]
             if kind == PLACE:
                 place_readout(mi, mf, m, eois, st, es, ek)
+            elif kind == OBJECT_VECTOR:
+                ov_readout(mi, mf, m, eois, st, es, ek)
 
     return observe_streams, observe_eois
 

@@ -45,6 +45,8 @@ class Modality:
     kind: int = -1
     title: str = ""
     example: str = ""
+    reads_eois: bool = False
+    """Whether its streams read the EoIs after the step (the game's ``seen_after_step``)."""
 
     def check_resolution(self, n: int, name: str) -> None:
         """Raise ValueError if ``n`` is not a resolution this modality allows."""
@@ -101,6 +103,8 @@ def _load_builtin() -> None:
     # module level) keeps this module free of numba for the CLI's name checks.
     if "N" not in _REGISTRY:
         import horde.place  # noqa: F401
+    if "O" not in _REGISTRY:
+        import horde.object_vector  # noqa: F401
 
 
 def _grammar() -> str:

@@ -235,6 +235,29 @@ def game_step(kp, player, creeps, action, rng):
 
 
 @njit(cache=True, inline="always")
+def seen_after_step(kp, player, before, creeps, seen):
+    """Where each creep is after a step as a stream of positions sees it (before any new deal).
+
+    A creep that the step caught is seen where it was caught (``before``: the creeps'
+    x, y when the step began, the positions the capture test reads), not where it
+    respawned; every other creep at its post-move position (``creeps``). player: the
+    post-move player; before, seen: float64[C, >= 2] x, y (may be the same array).
+    Call it after ``game_step`` and before ``deal_board``; on a dead board (nothing
+    moved) it is not needed. The capture test is ``captures``, the step's own.
+    """
+    two_r = 2.0 * kp[KP_RADIUS]
+    px = round_half_away(player[0])
+    py = round_half_away(player[1])
+    for i in range(creeps.shape[0]):
+        if captures(two_r, px, py, before, i):
+            seen[i, 0] = before[i, 0]
+            seen[i, 1] = before[i, 1]
+        else:
+            seen[i, 0] = creeps[i, CX]
+            seen[i, 1] = creeps[i, CY]
+
+
+@njit(cache=True, inline="always")
 def advance(kp, player, creeps, action, rng):
     """``game_step`` and, when the board is over, a fresh deal (the paper's restart)."""
     reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
@@ -255,15 +278,22 @@ def write_observation(player, creeps, out):
 
 
 @njit(cache=True, inline="always")
-def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
+def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info, out_seen):
     """One step of the API door, in a single compiled call.
 
     ``out_info`` (float64[6]) receives the post-move player x, y (the transition's
-    s', read before any new deal), n_good, n_bad, and the post-move vx, vy. With
-    ``continuing`` the board is dealt anew after a win or a dead board; otherwise it
-    is left as it ended.
+    s', read before any new deal), n_good, n_bad, and the post-move vx, vy;
+    ``out_seen`` (float64[C, 2]) the creeps' x, y after the step as streams see them
+    (``seen_after_step``: a caught creep where it was caught; on a dead board their
+    unchanged positions). With ``continuing`` the board is dealt anew after a win or a
+    dead board; otherwise it is left as it ended.
     """
+    for i in range(creeps.shape[0]):
+        out_seen[i, 0] = creeps[i, CX]
+        out_seen[i, 1] = creeps[i, CY]
     reward, n_good, n_bad, status = game_step(kp, player, creeps, action, rng)
+    if status != DEAD_BOARD:
+        seen_after_step(kp, player, out_seen, creeps, out_seen)
     out_info[0] = player[0]
     out_info[1] = player[1]
     out_info[2] = n_good

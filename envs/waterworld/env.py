@@ -71,7 +71,11 @@ class WaterWorldEnv(gym.Env):
                     (the board was dealt anew after this step), ``transition``
                     (the body moved: False only on a board dealt without GOOD
                     creeps), ``player_before_reset`` (float64[4], the post-move
-                    x, y, vx, vy: the learners' s' when the board was reset).
+                    x, y, vx, vy: the learners' s' when the board was reset),
+                    ``eois_before_reset`` (float64[C, 2], the creeps' x, y after
+                    the step as the object-vector streams see them, before any
+                    reset: a creep caught this step where it was caught, before it
+                    respawned; the others post-move).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window);
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
@@ -105,6 +109,7 @@ class WaterWorldEnv(gym.Env):
         self.state = WaterWorldState.empty(params)
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
         self._info = np.zeros(6, dtype=np.float64)
+        self._seen = np.zeros((params.num_creeps, 2), dtype=np.float64)
         self._over = False
         self._view = BoardView(params.fps)
 
@@ -138,7 +143,8 @@ class WaterWorldEnv(gym.Env):
                              f"got {action!r}")
         state = self.state
         reward, status = env_step(self._kp, state.player, state.creeps, int(action),
-                                  self.np_random, self._continuing, self._obs, self._info)
+                                  self.np_random, self._continuing, self._obs, self._info,
+                                  self._seen)
         g, b = int(self._info[2]), int(self._info[3])
         state.steps += 1
         state.good += g
@@ -150,7 +156,8 @@ class WaterWorldEnv(gym.Env):
         self._over = terminated
         info = {"captured_good": g, "captured_bad": b, "board_reset": reset and self._continuing,
                 "transition": status != DEAD_BOARD,
-                "player_before_reset": self._info[_BODY_AFTER]}
+                "player_before_reset": self._info[_BODY_AFTER],
+                "eois_before_reset": self._seen.copy()}
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), float(reward), terminated, False, info

@@ -1,0 +1,120 @@
+"""Object-vector cells ``O<m>``: one learner set that serves every creep, anywhere on the board.
+
+An object-vector map does not tile the board: it tiles the *displacement* of an
+element of interest (EoI) from the body (docs/modalities.md, "Object-vector
+cells"). For EoI i, ``d_i = creep_i - body`` in pixels, each in the frame the game
+keeps it (the creep's centre, the body's capture-box centre), so a capture is
+``|round(d)| < 2r`` on both axes. The grid is m x m (m odd, >= 3) over
+``[-E, E]²`` with ``E = W - r`` for columns (``H - r`` for rows), W, H the board and
+r the creeps' radius: ``col = floor((dx + E) / (2E) * m)`` clipped to
+``[0, m - 1]``, rows likewise with dy, cells row-major. The centre cell
+``k0 = (m // 2) * m + m // 2`` holds ``d = 0``: the capture box.
+
+Streams: every EoI is its own stream, C per step. Stream i's state is the cell of
+``d_i`` (joined with the body's velocity cell for ``O<m>v<V>``, ``horde.velocity``)
+and its target the same cell: learner k's cumulant is ``[cell(d_i') == k]``. So
+all m² learners learn from all C streams, in creep order, with the one rule
+(``horde.learners.update_map``). Which positions the streams see after a step (a
+caught creep where it was caught, before it respawns; nothing across a board
+reset) is the game's business: ``envs.waterworld.core.seen_after_step``.
+
+Arbiter: EoI i reads ``Q[s_i, :, k0]``, the learner of "the object is in my
+capture box". Scale: by m, as place maps by n.
+
+The kernels read map m's row of the compiled map arrays (``horde.maps``): mf holds
+(E_x, E_y, vmax, unused).
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from horde.modality import Modality, register
+from horde.place import MF_EX, MF_EY, MF_VMAX, MI_N, MI_V
+from horde.velocity import join
+
+OBJECT_VECTOR = 1
+"""The kind code of object-vector maps in the compiled map arrays."""
+
+
+class ObjectVectorModality(Modality):
+    prefix = "O"
+    kind = OBJECT_VECTOR
+    title = "object-vector cells"
+    example = "O11"
+    reads_eois = True
+    """Its streams read the EoIs after the step (where a caught creep was caught)."""
+
+    def check_resolution(self, n: int, name: str) -> None:
+        if n < 3 or n % 2 == 0:
+            why = "even" if n % 2 == 0 else "below 3"
+            raise ValueError(f"bad map name {name!r}: an object-vector map's resolution m must "
+                             f"be odd and >= 3 (its centre cell holds the capture box), got m={n} "
+                             f"({why}); e.g. 'O11'")
+
+    def streams(self, num_eois: int) -> int:
+        return int(num_eois)
+
+    def centre(self, n: int) -> int:
+        """k0: the centre cell (row = col = (m - 1) / 2), where d = 0."""
+        return (n // 2) * n + n // 2
+
+    def half_widths(self, board) -> tuple[float, float]:
+        """(E_x, E_y) = (W - r, H - r) in pixels for a :class:`horde.maps.Board`."""
+        r = board.radius
+        return board.ex + r, board.ey + r
+
+    def kernel_params(self, spec, board) -> tuple[float, float, float, float]:
+        """(E_x, E_y, vmax, unused): the displacement grid's half-widths and velocity_max."""
+        e_x, e_y = self.half_widths(board)
+        return e_x, e_y, board.velocity_max, 0.0
+
+
+register(ObjectVectorModality())
+
+
+@njit(cache=True, inline="always")
+def displacement_axis(d, e, m):
+    """``floor((d + E) / (2E) * m)`` clipped to [0, m - 1] (int64): one axis of the grid."""
+    b = math.floor((d + e) / (2.0 * e) * m)
+    if b < 0:
+        return 0
+    if b > m - 1:
+        return m - 1
+    return int(b)
+
+
+@njit(cache=True, inline="always")
+def displacement_cell(dx, dy, m, e_x, e_y):
+    """Cell ``row * m + col`` of the displacement (dx, dy) in the m x m grid over [-E, E]²."""
+    return displacement_axis(dy, e_y, m) * m + displacement_axis(dx, e_x, m)
+
+
+@njit(cache=True, inline="always")
+def ov_streams(mi, mf, m, body, eois, st, kt):
+    """Map m's C streams: ``kt[m, i]`` the cell of ``d_i = eois[i] - body``, ``st[m, i]`` its
+    state (joined with the body's velocity cell). Returns C.
+
+    body: float64[>= 4] (x, y, vx, vy); eois: float64[C, >= 2] rows (x, y, ...).
+    """
+    n = mi[m, MI_N]
+    e_x = mf[m, MF_EX]
+    e_y = mf[m, MF_EY]
+    vmax = mf[m, MF_VMAX]
+    v = mi[m, MI_V]
+    for i in range(eois.shape[0]):
+        c = displacement_cell(eois[i, 0] - body[0], eois[i, 1] - body[1], n, e_x, e_y)
+        st[m, i] = join(c, body[2], body[3], vmax, v)
+        kt[m, i] = c
+    return eois.shape[0]
+
+
+@njit(cache=True, inline="always")
+def ov_readout(mi, mf, m, eois, st, es, ek):
+    """EoI i reads row ``es[m, i]`` = its own stream's state, column ``ek[m, i]`` = k0."""
+    n = mi[m, MI_N]
+    k0 = (n // 2) * n + n // 2
+    for i in range(eois.shape[0]):
+        es[m, i] = st[m, i]
+        ek[m, i] = k0
