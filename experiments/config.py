@@ -146,10 +146,12 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Experiment 2: three single layers and their multi-resolution union.
     "multi-res": ExperimentConfig(
         name="multi-res", agents=("N3", "N7", "N23", "N3+N7+N23")),
-    # NRES modalities (docs/modalities.md): place x velocity cells beside the paper's maps.
+    # NRES modalities (docs/modalities.md): place x velocity cells and object-vector cells
+    # beside the paper's maps, alone and in superpositions.
     "modalities": ExperimentConfig(
         name="modalities", agents=("N7", "N23", "N3+N7+N23", "N7v3", "N10v3", "N23v3",
-                                   "N3+N7v3+N23")),
+                                   "N3+N7v3+N23", "O7", "O11", "O21", "O11v3", "O11v5",
+                                   "N7+O11", "N3+N7+N23+O11", "N7v3+O11v5")),
 }
 
 

@@ -200,9 +200,14 @@ def _cell_centres(n: int, extent) -> tuple[np.ndarray, np.ndarray]:
     return np.meshgrid(xs, ys)  # [row, col]
 
 
-def _arrows(ax, n, extent, greedy, mask, colour="white"):
-    """Unit arrows of the greedy thrust at the cell centres (every k-th cell on fine maps)."""
+def _arrows(ax, n, extent, greedy, mask, colour="white", origin=(0.0, 0.0)):
+    """Unit arrows of the greedy thrust at the cell centres (every k-th cell on fine maps).
+
+    origin: where the grid's corner is (the displacement grid of object-vector maps
+    starts at (-E_x, -E_y)).
+    """
     X, Y = _cell_centres(n, extent)
+    X, Y = X + origin[0], Y + origin[1]
     step = max(1, math.ceil(n / MAX_ARROWS_PER_AXIS))
     sl = (slice(step // 2, None, step), slice(step // 2, None, step))
     X, Y, g, ok = X[sl], Y[sl], greedy[sl], mask[sl]
@@ -235,6 +240,8 @@ def plot_learner(agent, learner, *, arrows: bool = True, cmap: str = "viridis", 
 
     agent = _agent(agent)
     view = learner_value(agent, learner)
+    if agent.specs[agent.mapset.locate(learner)[0]].prefix == "O":
+        return _plot_object_vector_learner(agent, view, arrows=arrows, cmap=cmap)
     if view.velocity > 1:
         return _plot_velocity_learner(agent, view, arrows=arrows, cmap=cmap)
     plt = pyplot()
@@ -290,6 +297,60 @@ def _plot_velocity_learner(agent, view, *, arrows: bool, cmap: str):
     fig.suptitle(f"{view.name} = {view.label}: V(s) = max_a Q(s, a) per velocity cell "
                  f"(velocity_max {agent.velocity_max:g} px/s)\n{agent.name}, "
                  f"{agent.steps:,} steps learnt", fontsize=10)
+    return fig
+
+
+def displacement_frame(agent, spec) -> tuple[float, float, float]:
+    """(E_x, E_y, r): an object-vector map's grid spans [-E_x, E_x] x [-E_y, E_y] of
+    d = creep - body (pixels); a capture is |d| < 2r on both axes (the capture box)."""
+    e_x, e_y = spec.modality.half_widths(agent.arrays.board)
+    return e_x, e_y, agent.arrays.board.radius
+
+
+def _plot_object_vector_learner(agent, view, *, arrows: bool, cmap: str):
+    """An object-vector learner: V(s) over the displacement grid d = creep - body (one panel,
+    or V x V velocity panels), its target cell in red, the capture box |d| < 2r dashed."""
+    from matplotlib.patches import Rectangle
+
+    plt = pyplot()
+    m, _ = agent.mapset.locate(view.name)
+    spec = agent.specs[m]
+    e_x, e_y, r = displacement_frame(agent, spec)
+    v, n = view.velocity, view.n
+    size = 5.2 if v == 1 else min(3.0, 10.0 / v)
+    fig, axes = plt.subplots(v, v, figsize=(size * v + 1.2, size * v + 0.6), dpi=DPI,
+                             squeeze=False, layout="constrained", sharex=True, sharey=True)
+    top = float(view.value.max()) if view.value.max() > 0 else 1.0
+    w, h = 2.0 * e_x / n, 2.0 * e_y / n
+    tr, tc = view.target
+    for vr in range(v):
+        for vc in range(v):
+            ax = axes[vr, vc]
+            value = view.value if v == 1 else view.value[vr, vc]
+            im = ax.imshow(value, extent=(-e_x, e_x, e_y, -e_y), origin="upper", cmap=cmap,
+                           vmin=0.0, vmax=top, interpolation="nearest")
+            if arrows:
+                greedy = view.greedy if v == 1 else view.greedy[vr, vc]
+                ok = view.decisive if v == 1 else view.decisive[vr, vc]
+                _arrows(ax, n, (2.0 * e_x, 2.0 * e_y), greedy, ok, origin=(-e_x, -e_y))
+            ax.add_patch(Rectangle((-e_x + tc * w, -e_y + tr * h), w, h, fill=False,
+                                   edgecolor="red", linewidth=2.0 if v == 1 else 1.2))
+            ax.add_patch(Rectangle((-2 * r, -2 * r), 4 * r, 4 * r, fill=False, edgecolor="white",
+                                   linestyle="--", linewidth=1.2))
+            ax.set_xlim(-e_x, e_x)
+            ax.set_ylim(e_y, -e_y)
+            ax.set_aspect("equal")
+            if v > 1:
+                ax.set_title(velocity_cell_range(agent, spec, (vr, vc)), fontsize=7)
+                ax.tick_params(labelsize=6)
+    if v == 1:
+        axes[0, 0].set_xlabel("dx = creep x - body x (pixels)")
+        axes[0, 0].set_ylabel("dy = creep y - body y (pixels)")
+    fig.colorbar(im, ax=axes, shrink=0.8, label="V(s)")
+    fig.suptitle(f"{view.name} = {view.label}: V(s) = max_a Q(s, a) over d = creep - body\n"
+                 f"arrows: the body's greedy thrust; red: target cell; dashed: capture box "
+                 f"|d| < 2r = {2 * r:g} px\n{agent.name}, {agent.steps:,} steps learnt",
+                 fontsize=9)
     return fig
 
 

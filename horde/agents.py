@@ -191,7 +191,9 @@ class NeoRLAgent:
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
     eoi_weights: (w_GOOD, w_BAD), the reward of each creep kind (paper: +1, −1);
     num_eois: creeps per step (sizes the buffers; the API door adapts to the
-    observation).
+    observation); radius: the creeps' radius r (pixels), read by object-vector maps
+    (default: the GameParams' or env's given as extent, else the game's rule for the
+    extent, ``horde.maps.board_radius``).
 
     Arrays (the state the compiled kernels work on): ``q: float32[total]`` all
     tables; ``mi, mf`` the compiled map arrays (horde.maps); ``qoff: int64[M + 1]``;
@@ -201,7 +203,8 @@ class NeoRLAgent:
     def __init__(self, resolutions=(3, 7, 23), alpha=0.1, gamma=0.9, terminate=True,
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
                  rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
-                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8):
+                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
+                 radius=None):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
@@ -210,9 +213,10 @@ class NeoRLAgent:
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
         self.ns = self.mapset.ns
-        params = _board_params(extent)
-        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max,
-                                                  None if params is None else params.radius),
+        if radius is None:
+            params = _board_params(extent)
+            radius = None if params is None else params.radius
+        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max, radius),
                                 num_eois)
         self.mi, self.mf, self.qoff = self.arrays.mi, self.arrays.mf, self.arrays.qoff
         total = self.arrays.total_floats
@@ -280,6 +284,11 @@ class NeoRLAgent:
     @property
     def velocity_max(self) -> float:
         return self.config.velocity_max
+
+    @property
+    def radius(self) -> float:
+        """The creeps' radius r of the board (pixels): object-vector maps span W - r = ex + r."""
+        return self.arrays.board.radius
 
     @property
     def num_learners(self) -> int:

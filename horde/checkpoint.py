@@ -4,7 +4,7 @@ A checkpoint travels between people and clusters, so it is plain arrays and
 JSON, read with ``np.load(..., allow_pickle=False)`` and nothing else:
 ``tables`` (the agent's flat float32 buffer, every map's ``Q[s, a, k]`` in map
 order, see horde.learners) and ``metadata`` (a JSON string: format, format
-version, package version, agent name and maps, hyper-parameters, extent, EoI
+version, package version, agent name and maps, hyper-parameters, extent, radius, EoI
 weights, steps seen, the generator's state, and a CRC-32 of the tables).
 Anything else — a truncated download, flipped bytes, some other .npz — is
 refused with :class:`CheckpointError` (a ValueError) saying what is wrong.
@@ -51,8 +51,9 @@ def metadata(agent) -> dict:
         maps = [sp.name for sp in agent.specs]
         extent = list(agent.extent)
         weights = list(agent.eoi_weights)
+        radius = agent.radius
     elif isinstance(agent, BrownianAgent):
-        maps, extent, weights = [], None, None
+        maps, extent, weights, radius = [], None, None, None
     else:
         raise ValueError(f"cannot save a {type(agent).__name__}: expected NeoRLAgent or BrownianAgent")
     return {
@@ -62,11 +63,13 @@ def metadata(agent) -> dict:
         "agent": agent.config.to_dict(),
         "maps": maps,
         "extent": extent,
+        "radius": radius,
         "eoi_weights": weights,
         "steps": int(agent.steps),
         "rng_state": agent.rng.bit_generator.state,
         "table_layout": ("flat float32; map m: Q[s, a, k] of shape (states, 4, targets), C order "
-                         "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2))"),
+                         "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: (m^2, 4, "
+                         "m^2); O<m>v<V>: (m^2 V^2, 4, m^2))"),
         "tables_crc32": None,
     }
 
@@ -167,6 +170,8 @@ def load(path):
         try:
             extent = tuple(float(v) for v in meta["extent"])
             weights = tuple(float(v) for v in meta["eoi_weights"])
+            radius = meta.get("radius")  # files before object-vector maps: the game's rule
+            radius = None if radius is None else float(radius)
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
         if not tables.flags.writeable:
@@ -175,6 +180,6 @@ def load(path):
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
                            eoi_weights=weights, tables=tables,
-                           velocity_max=config.velocity_max)
+                           velocity_max=config.velocity_max, radius=radius)
     agent.steps = steps
     return agent

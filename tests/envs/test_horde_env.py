@@ -457,6 +457,35 @@ def test_velocity_maps_same_seed_same_steps_and_states_follow_the_body():
     assert a == b
 
 
+def test_object_vector_maps_pass_the_api_tests_and_pay_their_streams():
+    env = WaterWorldHordeEnv(maps="N3+O5v2", num_creeps=3)
+    assert env.observation_space(env.agent_name("O5v2[2,2]")) == spaces.MultiDiscrete([100] * 3)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        parallel_api_test(env, num_cycles=200)
+    assert [str(w.message) for w in caught] == []
+    aec = parallel_to_aec(WaterWorldHordeEnv(maps="O3+N2", num_creeps=1))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        api_test(aec, num_cycles=10)
+    assert {str(w.message) for w in caught} - EXPECTED_API_WARNINGS == set()
+    # each O learner is paid the number of streams that entered its cell, after the step
+    env = WaterWorldHordeEnv(maps="O5", num_creeps=4)
+    env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        obs, rewards, _, _, infos = env.step(random_actions(env, rng))
+        body, seen = infos[ARBITER]["player_before_reset"], infos[ARBITER]["eois_before_reset"]
+        cells = [min(max(int(np.floor((x - body[0] + 238) / 476 * 5)), 0), 4) +
+                 5 * min(max(int(np.floor((y - body[1] + 238) / 476 * 5)), 0), 4)
+                 for x, y in seen]
+        name = env.agent_name("O5[2,2]")
+        assert infos[name]["next_cell"].tolist() == cells
+        paid = np.array([rewards[a] for a in env.map_agents("O5")])
+        expect = np.bincount(cells, minlength=25) if infos[ARBITER]["transition"] else 0 * paid
+        assert paid.tolist() == list(map(float, expect))
+
+
 def test_maps_and_resolutions_are_checked():
     with pytest.raises(ValueError, match="listed twice"):
         WaterWorldHordeEnv(maps="N7v3+N7v3")

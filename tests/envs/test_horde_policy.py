@@ -32,6 +32,9 @@ def test_reward_trace_equals_the_fast_loop_5000_steps_588_agents():
     (AgentConfig(name="N5+N9", epsilon=0.2, gamma=0.5, alpha=0.3, scale="n"), 3, 12),
     (AgentConfig(name="N3+N7v3+N23", velocity_max=1000.0), 1, 0),  # across resets, dead boards
     (AgentConfig(name="N7v3+N10v2", velocity_max=300.0, scale="n"), 8, 4),
+    (AgentConfig(name="O11"), 8, 2),  # object-vector cells: C streams per learner
+    (AgentConfig(name="N3+N7+N23+O11"), 1, 5),  # one stream: many resets and dead boards
+    (AgentConfig(name="N7v3+O11v5", scale="n"), 3, 5),
 ])
 def test_reward_trace_equals_the_fast_loop_across_options(config, creeps, seed):
     trace, policy = through_the_dicts(config, 3000, seed=seed, num_creeps=creeps)

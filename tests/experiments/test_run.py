@@ -23,7 +23,8 @@ def _api_door(name, steps, seed, **game):
 
 
 @pytest.mark.parametrize("name,creeps", [("N3+N7+N23", 8), ("brownian", 8), ("N7v3", 8),
-                                         ("N3+N7v3+N23", 8), ("N7v3+N5", 1)])
+                                         ("N3+N7v3+N23", 8), ("N7v3+N5", 1), ("O11", 8),
+                                         ("N3+N7+N23+O11", 1), ("N7v3+O11v5", 3)])
 def test_fast_door_equals_api_door(name, creeps):
     steps, seed = 5000, 11
     fast = run(GameParams(num_creeps=creeps), AgentConfig(name), steps, seed, keep_agent=True)

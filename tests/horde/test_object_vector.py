@@ -1,0 +1,241 @@
+"""Object-vector cells O<m> (horde.object_vector): names, the grid, the stream rule, the doors."""
+import math
+
+import numpy as np
+import pytest
+
+from envs.waterworld import WaterWorldEnv
+from envs.waterworld.core import CKIND, CX, CY, CDX, CDY, CSPEED, DEAD_BOARD, env_step
+from envs.waterworld.params import GameParams
+from envs.waterworld.state import WaterWorldState
+from experiments.run import run
+from horde.agents import AgentConfig, make_agent
+from horde.checkpoint import load, save
+from horde.maps import Board, MapArrays, board_radius, observe_eois, observe_streams
+from horde.modality import modalities, parse_maps
+
+P = GameParams()
+E = P.width - P.radius  # 238: the displacement grid's half-width
+
+
+def cell(dx, dy, m, e_x=E, e_y=E):
+    """The documented formula, in plain Python."""
+    col = min(max(math.floor((dx + e_x) / (2 * e_x) * m), 0), m - 1)
+    row = min(max(math.floor((dy + e_y) / (2 * e_y) * m), 0), m - 1)
+    return row * m + col
+
+
+def vcell(vx, vy, vmax, v):
+    col = min(max(math.floor((vx + vmax) / (2 * vmax) * v), 0), v - 1)
+    row = min(max(math.floor((vy + vmax) / (2 * vmax) * v), 0), v - 1)
+    return row * v + col
+
+
+@pytest.mark.parametrize("bad,match", [
+    ("O10", "m=10 \\(even\\)"), ("O1", "m=1 \\(below 3\\)"), ("O11+O11", "O11 listed twice"),
+    ("N7+O11v5+O11v5", "O11v5 listed twice"), ("O", "resolution is missing"), ("O0", "odd"),
+])
+def test_bad_names_are_refused_clearly(bad, match):
+    with pytest.raises(ValueError, match=match):
+        parse_maps(bad)
+    with pytest.raises(ValueError, match="AgentConfig.name"):
+        AgentConfig(bad)
+
+
+def test_names_tables_and_board():
+    assert "O" in modalities() and AgentConfig("n7+O11v5".replace("n", "N")).name == "N7+O11v5"
+    o = parse_maps("O11v5")[0]
+    assert (o.num_states, o.num_targets, o.table_floats) == (121 * 25, 121, 121 * 25 * 4 * 121)
+    assert board_radius(P.extent) == P.radius == Board(P.extent).radius
+    for w in (100, 244, 246, 400):  # the rule, and the GameParams' own radius where given
+        g = GameParams(width=w, height=w)
+        assert make_agent(AgentConfig("O5"), g).radius == g.radius
+    a = make_agent(AgentConfig("O5"), GameParams(width=400, height=300))
+    assert a.mf[0, :2].tolist() == [400 - 19, 300 - 19]  # (W - r, H - r)
+
+
+def test_streams_and_readout_are_the_documented_formula():
+    arrays = MapArrays("N3+O7+O5v3", Board(P.extent, velocity_max=100.0), num_eois=40)
+    st, kt, nst = arrays.stream_buffers()
+    es, ek = arrays.eoi_buffers()
+    rng = np.random.default_rng(0)
+    body = np.array([120.0, 30.0, 55.0, -80.0])
+    eois = np.c_[rng.uniform(12, 238, (40, 2)), np.ones(40)]
+    eois[0, :2] = body[:2]  # d = 0: the centre cell
+    observe_streams(arrays.mi, arrays.mf, body, eois, st, kt, nst)
+    observe_eois(arrays.mi, arrays.mf, eois, st, es, ek)
+    assert nst.tolist() == [1, 40, 40]
+    v = vcell(55.0, -80.0, 100.0, 3)
+    for i, (x, y, _) in enumerate(eois):
+        assert kt[1, i] == st[1, i] == cell(x - body[0], y - body[1], 7)
+        assert kt[2, i] == cell(x - body[0], y - body[1], 5) and st[2, i] == kt[2, i] * 9 + v
+    assert kt[1, 0] == 3 * 7 + 3 and kt[2, 0] == 2 * 5 + 2  # k0 holds d = 0
+    assert es[1].tolist() == st[1].tolist() and es[2].tolist() == st[2].tolist()
+    assert set(ek[1].tolist()) == {24} and set(ek[2].tolist()) == {12}  # every EoI reads k0
+
+
+def _board(creeps_xy, kinds, player=(100.0, 100.0, 0.0, 0.0), speed=20.0):
+    st = WaterWorldState.empty(GameParams(num_creeps=len(kinds)))
+    st.player[:] = player
+    for i, ((x, y), k) in enumerate(zip(creeps_xy, kinds)):
+        st.creeps[i, CX], st.creeps[i, CY], st.creeps[i, CKIND] = x, y, k
+        st.creeps[i, CDX], st.creeps[i, CDY], st.creeps[i, CSPEED] = 1.0, 0.0, speed
+    return st
+
+
+def _env_with(state, seed=0):
+    env = WaterWorldEnv(num_creeps=state.creeps.shape[0])
+    env.reset(seed=seed)
+    env.set_state(state)
+    return env
+
+
+def test_a_caught_creep_is_seen_where_it_was_caught_then_starts_a_new_stream():
+    # creep 0 (GOOD) sits in the player's box: caught by the step; creep 1 far away
+    env = _env_with(_board([(105.0, 100.0), (200.0, 40.0), (30.0, 200.0)], [1.0, -1.0, 1.0]))
+    before = env.state.creeps[:, :2].copy()
+    obs = env.unwrapped._obs.copy()
+    agent = make_agent(AgentConfig("O11"), env, seed=0)
+    a = 2  # right
+    nxt, r, _, _, info = env.step(a)
+    assert info["captured_good"] == 1 and not info["board_reset"]
+    seen = info["eois_before_reset"]
+    body = info["player_before_reset"]
+    assert seen[0].tolist() == before[0].tolist()  # where it was caught, not where it respawned
+    assert nxt[4:6].tolist() != before[0].tolist()  # ... which the observation shows
+    assert seen[1:].tolist() == nxt[7:].reshape(2, 3)[:, :2].tolist()  # the others post-move
+    # the agent's last transition of creep 0 ends in the cell of the catch position
+    q0 = agent.q.copy()
+    agent.act(obs)
+    s = [cell(x - obs[0], y - obs[1], 11) for x, y in before]
+    s_t = [cell(x - body[0], y - body[1], 11) for x, y in seen]
+    assert s_t[0] == 60  # the capture box is the centre cell
+    agent.learn(obs, a, nxt, info)
+    ref = q0.reshape(121, 4, 121).copy()
+    for i in range(3):  # streams in creep order, the scalar rule in float32
+        for k in range(121):
+            c = np.float32(s_t[i] == k)
+            y = c + np.float32(0.9) * (np.float32(1) - c) * ref[s_t[i], :, k].max()
+            ref[s[i], a, k] += np.float32(0.1) * (y - ref[s[i], a, k])
+    assert ref.tobytes() == agent.q.tobytes()
+    assert ref[s[0], a, 60] == np.float32(0.1)  # the catch paid the centre learner
+    # the respawned creep starts a new stream at the next step: s from its new position
+    agent.act(nxt)
+    assert agent._st[0, 0] == cell(nxt[4] - nxt[0], nxt[5] - nxt[1], 11)
+
+
+def test_no_transition_crosses_a_board_reset_and_a_dead_board_gives_none():
+    # the only GOOD creep is caught and its replacement is BAD (seed chosen): a win, reset
+    for seed in range(50):
+        env = _env_with(_board([(100.0, 100.0), (200.0, 40.0)], [1.0, -1.0]), seed=seed)
+        before = env.state.creeps[:, :2].copy()
+        obs = env.unwrapped._obs.copy()
+        nxt, r, _, _, info = env.step(0)
+        if info["board_reset"]:
+            break
+    assert info["board_reset"] and r == 1 + 5
+    seen = info["eois_before_reset"]
+    assert seen[0].tolist() == before[0].tolist()
+    assert seen[1, 1] == before[1, 1] and seen[1, 0] == before[1, 0] + 20.0 / 50  # moved
+    assert nxt[:2].tolist() == [125.0, 125.0]  # the new deal: the centre
+    agent = make_agent(AgentConfig("O5"), GameParams(num_creeps=2), seed=0)
+    agent.act(obs)
+    agent.learn(obs, 0, nxt, info)
+    body = info["player_before_reset"]
+    assert agent._kt_t[0, :2].tolist() == [cell(x - body[0], y - body[1], 5) for x, y in seen]
+    # a dead board: no GOOD creep; the step moves nothing and teaches nothing
+    env = _env_with(_board([(20.0, 20.0), (200.0, 40.0)], [-1.0, -1.0]))
+    obs = env.unwrapped._obs.copy()
+    nxt, r, _, _, info = env.step(0)
+    assert not info["transition"] and info["board_reset"]
+    assert info["eois_before_reset"].tolist() == [[20.0, 20.0], [200.0, 40.0]]
+    q0 = agent.q.copy()
+    assert agent.learn(obs, 0, nxt, info) is False and agent.q.tobytes() == q0.tobytes()
+
+
+def test_env_step_seen_positions_on_a_dead_board_and_after_catches():
+    kp = P.kernel_params()
+    player = np.array([50.0, 50.0, 0.0, 0.0])
+    creeps = np.zeros((2, 7))
+    creeps[:, CKIND] = -1.0
+    creeps[:, CX], creeps[:, CY] = (60.0, 150.0), (50.0, 150.0)
+    obs, info, seen = np.zeros(10), np.zeros(6), np.full((2, 2), np.nan)
+    _, status = env_step(kp, player, creeps, 0, np.random.default_rng(0), True, obs, info, seen)
+    assert status == DEAD_BOARD and seen.tolist() == [[60.0, 50.0], [150.0, 150.0]]
+
+
+def _scalar_reference(name, steps, seed, creeps):
+    """An O<m>v<V> agent as a plain Python loop of m² scalar learners fed the same streams."""
+    (spec,) = parse_maps(name)
+    m, vv = spec.n, spec.v
+    g = GameParams(num_creeps=creeps)
+    env = WaterWorldEnv(params=g)
+    obs, _ = env.reset(seed=seed)
+    agent = make_agent(AgentConfig(name, velocity_max=300.0), env, seed)
+    q = np.zeros((m * m * vv * vv, 4, m * m), dtype=np.float32)
+    alpha, gamma, one = np.float32(0.1), np.float32(0.9), np.float32(1.0)
+    e_x, e_y = g.width - g.radius, g.height - g.radius
+
+    def states(body, xy):
+        v = vcell(body[2], body[3], 300.0, vv)
+        ks = [cell(x - body[0], y - body[1], m, e_x, e_y) for x, y in xy]
+        return [k * vv * vv + v for k in ks], ks
+
+    for _ in range(steps):
+        a = agent.act(obs)
+        nxt, _, _, _, info = env.step(a)
+        if info["transition"]:
+            s, _ = states(obs[:4], obs[4:].reshape(-1, 3)[:, :2])
+            s_t, k_t = states(info["player_before_reset"], info["eois_before_reset"])
+            for i in range(creeps):
+                for k in range(m * m):
+                    c = np.float32(k_t[i] == k)
+                    y = c + gamma * (one - c) * max(q[s_t[i], b, k] for b in range(4))
+                    q[s[i], a, k] = q[s[i], a, k] + alpha * (y - q[s[i], a, k])
+        agent.learn(obs, a, nxt, info)
+        obs = nxt
+    return q, agent
+
+
+@pytest.mark.parametrize("name,creeps,seed", [("O3v2", 3, 1), ("O5", 2, 3)])
+def test_o_learners_equal_a_loop_of_scalar_learners_bit_for_bit(name, creeps, seed):
+    q, agent = _scalar_reference(name, 1500, seed, creeps)
+    assert q.any() and q.tobytes() == agent.q.tobytes()
+    fast = run(GameParams(num_creeps=creeps), AgentConfig(name, velocity_max=300.0), 1500, seed,
+               keep_agent=True)
+    assert fast.agent.q.tobytes() == q.tobytes()
+
+
+def test_q_field_reads_each_eoi_at_its_displacement_in_the_centre_column():
+    a = run(GameParams(), AgentConfig("O7+N3", scale="one"), 4000, 2, keep_agent=True).agent
+    eois = np.array([[60.0, 200.0, 1.0], [180.0, 30.0, -1.0]])
+    f = a.q_field(eois, resolution=4, maps=["O7"])
+    t = a.table("O7")
+    for row in range(4):
+        for col in range(4):
+            bx, by = (col + 0.5) * 226 / 4, (row + 0.5) * 226 / 4
+            ref = sum(w * t[cell(x - bx, y - by, 7), :, 24].astype(np.float64)
+                      for x, y, w in eois)
+            np.testing.assert_array_equal(f[row, col], ref)
+    assert a.value_map("O7[3,3]").shape == (7, 7) and a.mapset.learner_label(9) == "O7[1,2]"
+    assert a.mapset.learner_label(49) == "N3[0,0]"
+
+
+def test_checkpoint_round_trip_keeps_the_radius(tmp_path):
+    g = GameParams(width=246, height=246, num_creeps=3)  # extent 222, as W = 244's: r 12 not 11
+    a = run(g, AgentConfig("N3+O5v2"), 3000, 2, keep_agent=True).agent
+    assert a.radius == 12.0
+    b = load(save(a, tmp_path / "o.npz"))
+    assert b.q.tobytes() == a.q.tobytes() and b.radius == 12.0 and b.mf.tolist() == a.mf.tolist()
+
+
+def test_api_door_needs_the_positions_after_the_step():
+    env = WaterWorldEnv()
+    obs, _ = env.reset(seed=0)
+    agent = make_agent(AgentConfig("O5"), env, 0)
+    a = agent.act(obs)
+    nxt, _, _, _, info = env.step(a)
+    with pytest.raises(ValueError, match="eois_before_reset"):
+        agent.learn(obs, a, nxt, None)
+    with pytest.raises(ValueError, match="must be float64\\[8, 2\\]"):
+        agent.learn(obs, a, nxt, dict(info, eois_before_reset=np.zeros((3, 2))))
