@@ -20,13 +20,15 @@ import numpy as np
 
 GOALS = {"game": 5_000_000, "game:env.step": 50_000,
          "N3+N7+N23": 500_000, "N23": 500_000, "N7": 3_000_000, "N90": 25_000,
-         "N3+N7+N23:pettingzoo": 3_000, "N7v3": 3_000_000, "N23v3": 500_000}
-"""Steps/s goals on the 2-core reference machine (issues 2-5, 10), printed beside results."""
+         "N3+N7+N23:pettingzoo": 3_000, "N7v3": 3_000_000, "N23v3": 500_000,
+         "O11": 1_500_000, "O11v5": 1_500_000, "N3+N7+N23+O11": 1_000_000}
+"""Steps/s goals on the 2-core reference machine (issues 2-5, 10, 11), printed beside results."""
 
 RSS_GOALS_MB = {"N90": 1.3 * 1000**3 / 2**20}
 """Peak resident memory goals (issue 3: N90 <= 1.3 GB), printed beside results."""
 
-DEFAULT_AGENTS = ("brownian", "N7", "N23", "N3+N7+N23", "N90", "N7v3", "N23v3", "N3+N7v3+N23")
+DEFAULT_AGENTS = ("brownian", "N7", "N23", "N3+N7+N23", "N90", "N7v3", "N23v3", "N3+N7v3+N23",
+                  "O11", "O11v5", "N3+N7+N23+O11")
 """Agents timed when ``--agents`` is not given: the ones with goals, and the control."""
 
 AGENT_STEPS = 150_000
