@@ -86,7 +86,7 @@ class RunConfig(RunParameters):
     """
 
     agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>`` or a ``+``-joined set of maps (``N3+N7v3+N23``)."""
+    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>``, ``O<m>``, ``O<m>v<V>`` or a ``+``-joined set of maps (``N3+N7v3+N23+O11``)."""
     steps: int = 150_000
     """Time steps of the run (one action, one game step each)."""
 
@@ -318,7 +318,8 @@ def validate_agent_name(name: str) -> str:
         return name
     if not isinstance(name, str) or not name or name != name.strip():
         raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
-                         "'N7'), 'N<k>v<V>' or maps joined by '+' (e.g. 'N3+N7+N23')")
+                         "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>' or maps joined by "
+                         "'+' (e.g. 'N3+N7+N23+O11')")
     from horde.modality import maps_name, parse_maps
 
     try:

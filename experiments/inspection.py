@@ -100,7 +100,8 @@ def _map_spec(agent, map_):
     elif isinstance(map_, (int, np.integer)) and not isinstance(map_, bool):
         key = int(map_)
     else:
-        raise ValueError(f"map must be N<k>, N<k>v<V> or k, got {map_!r}; maps are {agent.name}")
+        raise ValueError(f"map must be N<k>, N<k>v<V>, O<m>, O<m>v<V> or k, got {map_!r}; "
+                         f"maps are {agent.name}")
     m = agent.mapset.map_index(key)  # raises "no map N5 in N3+N7; maps are N3+N7"
     return m, agent.specs[m]
 
@@ -726,7 +727,8 @@ def register(sub) -> None:
                    help="an agent checkpoint (.npz from horde.checkpoint / horde run "
                         "--checkpoint), or OUT/<agent>/run_<i>.npz with --curve")
     p.add_argument("--learner", default=None,
-                   help="learner_<i> or N<k>[row,col] (N<k>v<V>[row,col]: a V x V mosaic)")
+                   help="learner_<i> or N<k>[row,col] (N<k>v<V>[row,col]: a V x V mosaic; "
+                        "O<m>[row,col]: over the creep's displacement, capture box dashed)")
     p.add_argument("--map", default=None, help="a map of the agent: 7, N7 or N7v3")
     p.add_argument("--power", type=float, default=1.0,
                    help="with --map: colour scale exponent (e.g. 0.5 brings out small values)")

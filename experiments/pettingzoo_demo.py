@@ -118,8 +118,8 @@ def main(args) -> int:
     print(f"{r['agent']} through PettingZoo ({r['agents']} agents): {r['steps']:,} steps, "
           f"seed {r['seed']}: reward {r['reward']:+.0f} (GOOD {r['good']}, BAD {r['bad']}, "
           f"board resets {r['resets']}), {r['steps_per_s']:,.0f} steps/s")
-    print("learner rewards per map (one learner paid per step and map, none on a dead "
-          "board): " + ", ".join(f"{k} {v:,}" for k, v in r["learner_rewards"].items()))
+    print("learner rewards per map (per step one per stream: 1 for a place map, one per creep "
+          "for an object-vector map; none on a dead board): " + ", ".join(f"{k} {v:,}" for k, v in r["learner_rewards"].items()))
     if args.check:
         same = "identical to" if r["identical_to_fast_loop"] else "DIFFERENT from"
         print(f"reward trace {same} the fast loop's (reward {r['fast_loop_reward']:+.0f})")
@@ -129,7 +129,8 @@ def main(args) -> int:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--agent", default="N3+N7+N23",
-                   help="N<k> or a +-joined set of maps (default N3+N7+N23: 588 agents)")
+                   help="N<k>, N<k>v<V>, O<m>, O<m>v<V> or a +-joined set of maps "
+                        "(default N3+N7+N23: 588 agents)")
     p.add_argument("--steps", type=int, default=5_000, help="steps to play (default 5,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
     p.add_argument("--render", choices=["human"], default=None,

@@ -54,7 +54,8 @@ def register(sub) -> None:
         description="One agent plays WaterWorld step by step through the Gymnasium door; "
                     "prints the reward, the captures and the speed.")
     p.add_argument("--agent", default="brownian",
-                   help="brownian, N<k> or a +-joined set such as N3+N7+N23 (default brownian)")
+                   help="brownian, N<k>, N<k>v<V>, O<m>, O<m>v<V> or a +-joined set such as "
+                        "N3+N7+N23+O11 (default brownian)")
     p.add_argument("--steps", type=int, default=10_000, help="steps to play (default 10,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
     p.add_argument("--render", choices=["human"], default=None,

@@ -7,7 +7,8 @@ horde.learners and horde.arbiter.  The API door, ``act(observation)`` and
 kernels the fast loop of experiments.run calls, with the agent's own
 generator, so both doors take the same decisions from the same draws.
 Agents are named ``brownian``, a map ``N<k>`` (place cells), ``N<k>v<V>`` (place
-x velocity cells) or a ``+``-joined set such as ``N3+N7v3+N23`` (horde.modality);
+x velocity cells), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, horde.object_vector)
+or a ``+``-joined set such as ``N3+N7v3+N23+O11`` (horde.modality);
 a whole agent's configuration is one :class:`AgentConfig`.
 Everything a user wants to look at stays visible: ``table(map)`` is the map's
 ``Q[s, a, k]``, ``learner(name)`` a single learner's ``Q_k[s, a]`` (views,
@@ -62,7 +63,7 @@ class AgentConfig:
     """One agent's whole configuration (defaults: docs/method.md)."""
 
     name: str = "N3+N7+N23"
-    """``brownian``, a map ``N<k>`` (k >= 1) or ``N<k>v<V>`` (place x velocity), or a ``+``-joined set of distinct maps, e.g. ``N3+N7v3+N23``."""
+    """``brownian``, a map ``N<k>`` (k >= 1), ``N<k>v<V>`` (place x velocity), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, m odd >= 3), or a ``+``-joined set of distinct maps, e.g. ``N3+N7v3+N23+O11``."""
     alpha: float = 0.1
     """Learning rate α of every learner, in (0, 1]."""
     gamma: float = 0.9
@@ -87,7 +88,8 @@ class AgentConfig:
                 specs = parse_maps(self.name)
             except ValueError as exc:
                 raise ValueError(f"AgentConfig.name={self.name!r}: {exc}; allowed: 'brownian', "
-                                 "'N<k>' with k >= 1, 'N<k>v<V>', or '+'-joined distinct maps"
+                                 "'N<k>' with k >= 1, 'N<k>v<V>', 'O<m>' with m odd >= 3, "
+                                 "'O<m>v<V>', or '+'-joined distinct maps"
                                  ) from None
             object.__setattr__(self, "name", maps_name(specs))
         try:

@@ -20,8 +20,9 @@ by ``horde.maps``. The velocity suffix ``v<V>`` (``horde.velocity``) is a
 modifier any modality takes: it multiplies the states by V² and changes nothing
 else.
 
-Names: ``N7`` (place cells), ``N7v3`` (place x velocity), maps joined by ``+``
-(``N3+N7v3+N23``), each map at most once. This module is pure Python (no numba),
+Names: ``N7`` (place cells), ``N7v3`` (place x velocity), ``O11`` / ``O11v5``
+(object-vector cells, ``horde.object_vector``), maps joined by ``+``
+(``N3+N7v3+N23+O11``), each map at most once. This module is pure Python (no numba),
 so the CLI can check names without compiling anything.
 """
 from __future__ import annotations
