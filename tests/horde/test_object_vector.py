@@ -239,3 +239,20 @@ def test_api_door_needs_the_positions_after_the_step():
         agent.learn(obs, a, nxt, None)
     with pytest.raises(ValueError, match="must be float64\\[8, 2\\]"):
         agent.learn(obs, a, nxt, dict(info, eois_before_reset=np.zeros((3, 2))))
+
+
+def test_inspect_draws_an_o_learner_over_the_displacement_grid_and_the_field(tmp_path):
+    from experiments import inspection
+
+    a = run(GameParams(), AgentConfig("N3+O5v2"), 3000, 1, keep_agent=True).agent
+    fig = inspection.plot_learner(a, "O5v2[2,2]")
+    ax = fig.axes[0]
+    assert ax.get_xlim() == (-E, E) and ax.get_ylim() == (E, -E)  # d = creep - body, y down
+    boxes = [p for p in ax.patches if p.get_linestyle() == "--"]
+    assert [(b.get_x(), b.get_width()) for b in boxes] == [(-24.0, 48.0)]  # |d| < 2r
+    assert len(fig.axes) == 4 + 1  # 2 x 2 velocity panels and the colour bar
+    inspection.save_figure(fig, tmp_path / "l.png")
+    f = inspection.superposed_field(a, ["100,100,+1", "30,200,-1"])
+    assert f.per_map["O5v2"].shape == (5, 5, 4) and f.combined.shape == (5, 5, 4)
+    np.testing.assert_array_equal(f.per_map["O5v2"] + a.q_field(f.eois, 5, maps=["N3"]),
+                                  f.combined)
