@@ -35,7 +35,8 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 # (horde.agents.AgentConfig), by their names in those classes.
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop")
-AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max")
+AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max",
+                "object_vector_weight")
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,8 @@ class RunParameters:
     """Probability of a uniformly random thrust instead of the greedy action (default 0)."""
     velocity_max: float = 500.0
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix (``N7v3``); ignored by other maps."""
+    object_vector_weight: float = 1.0
+    """Factor on the scale of object-vector maps (``O11``) in the superposition (1: scaled like place maps); ignored by other maps."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
     height: int = 250

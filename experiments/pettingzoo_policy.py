@@ -124,7 +124,8 @@ class HordePolicy:
                                 terminate=config.terminate, scale=config.scale,
                                 epsilon=config.epsilon, extent=p, seed=seed, rng=rng,
                                 eoi_weights=(p.reward_good, p.reward_bad),
-                                velocity_max=config.velocity_max, num_eois=p.num_creeps)
+                                velocity_max=config.velocity_max, num_eois=p.num_creeps,
+                                object_vector_weight=config.object_vector_weight)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names

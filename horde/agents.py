@@ -76,6 +76,8 @@ class AgentConfig:
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
     velocity_max: float = VELOCITY_MAX
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix ``v<V>``, > 0."""
+    object_vector_weight: float = 1.0
+    """Factor on the scale of object-vector maps (``O<m>``) in Q_tot, >= 0 (1: scaled as place maps)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -99,6 +101,8 @@ class AgentConfig:
         object.__setattr__(self, "alpha", _real("alpha", self.alpha, 0.0, 1.0, lo_open=True))
         object.__setattr__(self, "gamma", _real("gamma", self.gamma, 0.0, 1.0))
         object.__setattr__(self, "epsilon", _real("epsilon", self.epsilon, 0.0, 1.0))
+        object.__setattr__(self, "object_vector_weight",
+                           _real("object_vector_weight", self.object_vector_weight, 0.0, 1e6))
         if not isinstance(self.terminate, (bool, np.bool_)):
             raise ValueError(f"AgentConfig.terminate={self.terminate!r}: must be True or False")
         object.__setattr__(self, "terminate", bool(self.terminate))
@@ -188,7 +192,7 @@ class NeoRLAgent:
     """A horde of Q-learners on NRES maps (any modalities), steered by superposition.
 
     maps: e.g. "N3+N7+N23", "N3+N7v3", (3, 7, 23) or MapSpecs; alpha, gamma, terminate,
-    scale, epsilon, velocity_max: see AgentConfig; extent: (W − 2r, H − 2r), the
+    scale, epsilon, velocity_max, object_vector_weight: see AgentConfig; extent: (W − 2r, H − 2r), the
     square the player lives in (``GameParams.extent``; a GameParams or an env is taken
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
     eoi_weights: (w_GOOD, w_BAD), the reward of each creep kind (paper: +1, −1);
@@ -206,11 +210,12 @@ class NeoRLAgent:
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
                  rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
-                 radius=None):
+                 radius=None, object_vector_weight=1.0):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
-                                  velocity_max=velocity_max)
+                                  velocity_max=velocity_max,
+                                  object_vector_weight=object_vector_weight)
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -240,6 +245,9 @@ class NeoRLAgent:
                 raise ValueError("tables must be writeable")
             self.q = tables
         self.scales = arbiter.map_scales(self.specs, self.config.scale)
+        for m, sp in enumerate(self.specs):
+            if sp.prefix == "O":  # the object-vector maps' weight against the place maps
+                self.scales[m] *= self.config.object_vector_weight
         self.alpha32 = np.float32(self.config.alpha)
         self.gamma32 = np.float32(self.config.gamma)
         self.eoi_weights = (float(eoi_weights[0]), float(eoi_weights[1]))
@@ -509,7 +517,8 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
                       extent=extent if params is not None else _board_extent(extent), seed=seed,
                       eoi_weights=eoi_weights,
-                      velocity_max=config.velocity_max, num_eois=num_eois)
+                      velocity_max=config.velocity_max, num_eois=num_eois,
+                      object_vector_weight=config.object_vector_weight)
 
 
 def _board_params(board):

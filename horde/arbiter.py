@@ -8,7 +8,8 @@ elements of interest (EoIs, the creeps) are (docs/method.md, "Arbiter"):
 
 with w_i the reward of the EoI's kind, (s_N,i, k_N,i) the state row and target
 column that the map's modality names for EoI i (place cells: the body's state
-and the EoI's own cell, ``Q_N[s_N, a, cell_N(EoI_i)]``; horde.maps), and
+and the EoI's own cell, ``Q_N[s_N, a, cell_N(EoI_i)]``; object-vector cells: the
+EoI's own displacement state and the centre learner, ``Q_O[s_i, a, k0]``; horde.maps), and
 scale_N = N² ("inversely proportional to the size of the receptive field", the
 paper), N or 1 as options.  The action is argmax_a Q_tot, ties broken uniformly at random with a
 draw from the agent's generator (a draw happens only when there is a tie),

@@ -180,6 +180,7 @@ def load(path):
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
                            eoi_weights=weights, tables=tables,
-                           velocity_max=config.velocity_max, radius=radius)
+                           velocity_max=config.velocity_max, radius=radius,
+                           object_vector_weight=config.object_vector_weight)
     agent.steps = steps
     return agent

@@ -10,7 +10,7 @@ compiled entry points, written once here:
   target column ``ek[m, i]``: it reads ``Q[es, :, ek]`` of map m.
 
 Both dispatch on the map's kind to its modality's kernels (``horde.place`` for
-``N<n>``); a new modality adds its file, its ``register`` call and one branch in
+``N<n>``, ``horde.object_vector`` for ``O<m>``: one stream per EoI); a new modality adds its file, its ``register`` call and one branch in
 each of the two dispatchers below, and nothing in the loops that call them.
 
 Compiled map arrays (one row per map, built by :class:`MapArrays`):
@@ -89,8 +89,11 @@ def board_radius(extent) -> float:
     if not np.isfinite(ex) or ex <= 0:
         raise ValueError(f"extent must be a pair of positive floats (ex, ey), got {extent!r}")
     w = max(32, int(ex))
-    while GameParams(width=w).extent[0] < ex:
+    while w <= 4096 and GameParams(width=w).extent[0] < ex:
         w += 1
+    if w > 4096:
+        raise ValueError(f"extent {extent!r}: no board of width 32..4096 has a player square "
+                         "that wide; pass the creeps' radius explicitly")
     return float(GameParams(width=w).radius)
 
 

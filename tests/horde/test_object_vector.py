@@ -256,3 +256,19 @@ def test_inspect_draws_an_o_learner_over_the_displacement_grid_and_the_field(tmp
     assert f.per_map["O5v2"].shape == (5, 5, 4) and f.combined.shape == (5, 5, 4)
     np.testing.assert_array_equal(f.per_map["O5v2"] + a.q_field(f.eois, 5, maps=["N3"]),
                                   f.combined)
+
+
+def test_object_vector_weight_scales_only_o_maps_and_zero_is_the_place_agent(tmp_path):
+    a = run(GameParams(), AgentConfig("N7v3"), 8000, 6, keep_agent=True)
+    b = run(GameParams(), AgentConfig("N7v3+O5", object_vector_weight=0.0), 8000, 6,
+            keep_agent=True)
+    assert np.array_equal(a.reward, b.reward) and a.reward.any()  # O5 learns but never steers
+    assert a.agent.q.tobytes() == b.agent.table("N7v3").tobytes() and b.agent.table("O5").any()
+    c = run(GameParams(), AgentConfig("N7v3+O5", object_vector_weight=0.25), 8000, 6,
+            keep_agent=True).agent
+    assert c.scales.tolist() == [49.0, 25.0 * 0.25] and not np.array_equal(c.q[:a.agent.q.size],
+                                                                            a.agent.q)
+    d = load(save(c, tmp_path / "w.npz"))
+    assert d.config.object_vector_weight == 0.25 and d.scales.tolist() == c.scales.tolist()
+    with pytest.raises(ValueError, match="object_vector_weight=-1"):
+        AgentConfig("O5", object_vector_weight=-1)
