@@ -137,6 +137,11 @@ class WaterWorldHordeEnv(ParallelEnv):
                     state ``cell * V² + velocity cell`` (horde.velocity). Pixel
                     positions map to cells by ``cell_of(x, y, map)``: the body's and
                     the creeps' observed x, y alike, no radius subtracted.
+                    learner of an object-vector map ``O<m>`` (``O<m>v<V>``):
+                    ``MultiDiscrete([m² (V²)] * C)``, its C streams' states, one per
+                    creep: the cell of the creep's displacement from the body
+                    (horde.object_vector), after the step as ``eois_before_reset``
+                    gives it (a caught creep where it was caught) in ``next_cell``.
     Actions         arbiter: ``Discrete(4)`` thrust 0 up, 1 left, 2 right, 3 down
                     (``Discrete(5)`` with ``noop=True``), required every step.
                     learner: ``Discrete(4)``, the thrust the learner itself would choose.

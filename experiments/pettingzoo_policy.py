@@ -97,7 +97,12 @@ class HordePolicy:
     ``policy.reset(observations, infos)``. Learners read their s' from their
     observation, or from their info's ``next_cell`` on the steps whose arbiter info
     reports a board reset or no transition (only then do they differ; a dead board
-    teaches nothing). ``agent`` is the underlying :class:`NeoRLAgent` (tables, views,
+    teaches nothing). Learners of object-vector maps observe C streams (one per creep)
+    and always read their s' from ``next_cell`` (a caught creep is seen where it was
+    caught, not where the observation shows it respawned); each stream is one
+    transition with cumulant [target(s') == k], learnt stream-major as the fast loop
+    does, and their reward (the number of streams that entered the target) is checked
+    against those cumulants. ``agent`` is the underlying :class:`NeoRLAgent` (tables, views,
     checkpoints); ``arrow`` the last Q_tot direction (dx, dy) for the env's
     ``render_arrow``.
     """
