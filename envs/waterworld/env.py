@@ -80,7 +80,8 @@ class WaterWorldEnv(gym.Env):
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
 
-    Version history: v0 — first release, PLE's rules per waterworld-rules.md.
+    Version history: v0 — first release, PLE's rules per waterworld-rules.md; info
+    ``eois_before_reset`` added (nothing else changed).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
