@@ -36,7 +36,8 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 # (horde.agents.AgentConfig), by their names in those classes.
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop", "frame_skip")
-AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on")
+AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
+                "object_vector_weight")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 
 
@@ -62,6 +63,8 @@ class RunParameters:
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix (``N7v3``); ignored by other maps."""
     learn_on: str = "step"
     """When a map's learners learn: ``step`` (every step, default) or ``cell_change`` (only when the body's cell in that map changed)."""
+    object_vector_weight: float = 1.0
+    """Factor on the scale of object-vector maps (``O11``) in the superposition (1: scaled like place maps); ignored by other maps."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
     height: int = 250
@@ -92,7 +95,7 @@ class RunConfig(RunParameters):
     """
 
     agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>`` or a ``+``-joined set of maps (``N3+N7v3+N23``)."""
+    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>``, ``O<m>``, ``O<m>v<V>`` or a ``+``-joined set of maps (``N3+N7v3+N23+O11``)."""
     steps: int = 150_000
     """Time steps of the run: decisions, one action each (``frame_skip`` frames each)."""
 
@@ -152,10 +155,12 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Experiment 2: three single layers and their multi-resolution union.
     "multi-res": ExperimentConfig(
         name="multi-res", agents=("N3", "N7", "N23", "N3+N7+N23")),
-    # NRES modalities (docs/modalities.md): place x velocity cells beside the paper's maps.
+    # NRES modalities (docs/modalities.md): place x velocity cells and object-vector cells
+    # beside the paper's maps, alone and in superpositions.
     "modalities": ExperimentConfig(
         name="modalities", agents=("N7", "N23", "N3+N7+N23", "N7v3", "N10v3", "N23v3",
-                                   "N3+N7v3+N23", "N7v3+N10v3")),
+                                   "N3+N7v3+N23", "N7v3+N10v3", "O7", "O11", "O21", "O11v3",
+                                   "O11v5", "N7+O11", "N3+N7+N23+O11", "N7v3+O11v5")),
 }
 
 
@@ -322,7 +327,8 @@ def validate_agent_name(name: str) -> str:
         return name
     if not isinstance(name, str) or not name or name != name.strip():
         raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
-                         "'N7'), 'N<k>v<V>' or maps joined by '+' (e.g. 'N3+N7+N23')")
+                         "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>' or maps joined by "
+                         "'+' (e.g. 'N3+N7+N23+O11')")
     from horde.modality import maps_name, parse_maps
 
     try:

@@ -7,7 +7,8 @@ horde.learners and horde.arbiter.  The API door, ``act(observation)`` and
 kernels the fast loop of experiments.run calls, with the agent's own
 generator, so both doors take the same decisions from the same draws.
 Agents are named ``brownian``, a map ``N<k>`` (place cells), ``N<k>v<V>`` (place
-x velocity cells) or a ``+``-joined set such as ``N3+N7v3+N23`` (horde.modality);
+x velocity cells), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, horde.object_vector)
+or a ``+``-joined set such as ``N3+N7v3+N23+O11`` (horde.modality);
 a whole agent's configuration is one :class:`AgentConfig`.
 Everything a user wants to look at stays visible: ``table(map)`` is the map's
 ``Q[s, a, k]``, ``learner(name)`` a single learner's ``Q_k[s, a]`` (views,
@@ -80,7 +81,7 @@ class AgentConfig:
     """One agent's whole configuration (defaults: docs/method.md)."""
 
     name: str = "N3+N7+N23"
-    """``brownian``, a map ``N<k>`` (k >= 1) or ``N<k>v<V>`` (place x velocity), or a ``+``-joined set of distinct maps, e.g. ``N3+N7v3+N23``."""
+    """``brownian``, a map ``N<k>`` (k >= 1), ``N<k>v<V>`` (place x velocity), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, m odd >= 3), or a ``+``-joined set of distinct maps, e.g. ``N3+N7v3+N23+O11``."""
     alpha: float = 0.1
     """Learning rate α of every learner, in (0, 1]."""
     gamma: float = 0.9
@@ -95,6 +96,8 @@ class AgentConfig:
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix ``v<V>``, > 0."""
     learn_on: str = "step"
     """``step`` (every transition) or ``cell_change`` (a map learns only when its cell changed)."""
+    object_vector_weight: float = 1.0
+    """Factor on the scale of object-vector maps (``O<m>``) in Q_tot, >= 0 (1: scaled as place maps)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -107,7 +110,8 @@ class AgentConfig:
                 specs = parse_maps(self.name)
             except ValueError as exc:
                 raise ValueError(f"AgentConfig.name={self.name!r}: {exc}; allowed: 'brownian', "
-                                 "'N<k>' with k >= 1, 'N<k>v<V>', or '+'-joined distinct maps"
+                                 "'N<k>' with k >= 1, 'N<k>v<V>', 'O<m>' with m odd >= 3, "
+                                 "'O<m>v<V>', or '+'-joined distinct maps"
                                  ) from None
             object.__setattr__(self, "name", maps_name(specs))
         try:
@@ -117,6 +121,8 @@ class AgentConfig:
         object.__setattr__(self, "alpha", _real("alpha", self.alpha, 0.0, 1.0, lo_open=True))
         object.__setattr__(self, "gamma", _real("gamma", self.gamma, 0.0, 1.0))
         object.__setattr__(self, "epsilon", _real("epsilon", self.epsilon, 0.0, 1.0))
+        object.__setattr__(self, "object_vector_weight",
+                           _real("object_vector_weight", self.object_vector_weight, 0.0, 1e6))
         if not isinstance(self.terminate, (bool, np.bool_)):
             raise ValueError(f"AgentConfig.terminate={self.terminate!r}: must be True or False")
         object.__setattr__(self, "terminate", bool(self.terminate))
@@ -210,12 +216,14 @@ class NeoRLAgent:
     """A horde of Q-learners on NRES maps (any modalities), steered by superposition.
 
     maps: e.g. "N3+N7+N23", "N3+N7v3", (3, 7, 23) or MapSpecs; alpha, gamma, terminate,
-    scale, epsilon, velocity_max: see AgentConfig; extent: (W − 2r, H − 2r), the
+    scale, epsilon, velocity_max, object_vector_weight: see AgentConfig; extent: (W − 2r, H − 2r), the
     square the player lives in (``GameParams.extent``; a GameParams or an env is taken
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
     eoi_weights: (w_GOOD, w_BAD), the reward of each creep kind (paper: +1, −1);
     num_eois: creeps per step (sizes the buffers; the API door adapts to the
-    observation).
+    observation); radius: the creeps' radius r (pixels), read by object-vector maps
+    (default: the GameParams' or env's given as extent, else the game's rule for the
+    extent, ``horde.maps.board_radius``).
 
     Arrays (the state the compiled kernels work on): ``q: float32[total]`` all
     tables; ``mi, mf`` the compiled map arrays (horde.maps); ``qoff: int64[M + 1]``;
@@ -226,16 +234,20 @@ class NeoRLAgent:
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
                  rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
-                 learn_on="step"):
+                 learn_on="step", radius=None, object_vector_weight=1.0):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
-                                  velocity_max=velocity_max, learn_on=learn_on)
+                                  velocity_max=velocity_max, learn_on=learn_on,
+                                  object_vector_weight=object_vector_weight)
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
         self.ns = self.mapset.ns
-        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max),
+        if radius is None:
+            params = _board_params(extent)
+            radius = None if params is None else params.radius
+        self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max, radius),
                                 num_eois)
         self.mi, self.mf, self.qoff = self.arrays.mi, self.arrays.mf, self.arrays.qoff
         total = self.arrays.total_floats
@@ -257,6 +269,9 @@ class NeoRLAgent:
                 raise ValueError("tables must be writeable")
             self.q = tables
         self.scales = arbiter.map_scales(self.specs, self.config.scale)
+        for m, sp in enumerate(self.specs):
+            if sp.prefix == "O":  # the object-vector maps' weight against the place maps
+                self.scales[m] *= self.config.object_vector_weight
         self.alpha32 = np.float32(self.config.alpha)
         self.gamma32 = np.float32(self.config.gamma)
         self.eoi_weights = (float(eoi_weights[0]), float(eoi_weights[1]))
@@ -271,8 +286,13 @@ class NeoRLAgent:
 
     def _resize_eois(self, c: int) -> None:
         self._eois = np.zeros((c, 3), dtype=np.float64)  # the API door's EoI buffer
+        self._eois_t = np.zeros((c, 3), dtype=np.float64)  # the EoIs after the step
         self._es, self._ek = self.arrays.eoi_buffers(c)
         self._body_t = np.zeros(4, dtype=np.float64)
+        if self._st.shape[1] < self.arrays.stream_buffers(c)[0].shape[1]:
+            # maps with one stream per EoI: the kernels write C streams
+            self._st, self._kt, self._nst = self.arrays.stream_buffers(c)
+            self._st_t, self._kt_t, self._nst_t = self.arrays.stream_buffers(c)
 
     # -- config ---------------------------------------------------------------
     @property
@@ -298,6 +318,11 @@ class NeoRLAgent:
     @property
     def velocity_max(self) -> float:
         return self.config.velocity_max
+
+    @property
+    def radius(self) -> float:
+        """The creeps' radius r of the board (pixels): object-vector maps span W - r = ex + r."""
+        return self.arrays.board.radius
 
     @property
     def num_learners(self) -> int:
@@ -359,7 +384,7 @@ class NeoRLAgent:
         if given.size not in (2, 4):
             raise ValueError(f"body must be (x, y) or (x, y, vx, vy), got {body!r}")
         b[:given.size] = given
-        st, kt, nst = self.arrays.stream_buffers()
+        st, kt, nst = self.arrays.stream_buffers(e.shape[0])
         es, ek = self.arrays.eoi_buffers(e.shape[0])
         out = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
         arbiter.observe_streams(self.mi, self.mf, b, e, st, kt, nst)
@@ -390,7 +415,7 @@ class NeoRLAgent:
         mi = np.ascontiguousarray(self.mi[pos])
         mf = np.ascontiguousarray(self.mf[pos])
         scales = np.ascontiguousarray(self.scales[pos])
-        st, kt, nst = (b[pos] for b in self.arrays.stream_buffers())
+        st, kt, nst = (b[pos] for b in self.arrays.stream_buffers(e.shape[0]))
         es, ek = (b[pos] for b in self.arrays.eoi_buffers(e.shape[0]))
         ex, ey = self.extent
         out = np.zeros((r, r, learners.NUM_THRUSTS), dtype=np.float64)
@@ -445,6 +470,8 @@ class NeoRLAgent:
         nothing is learnt; ``info["board_reset"]`` True means next_observation
         already shows the new board, so s' is read from ``info["player_before_reset"]``
         (the post-move x, y, vx, vy), never the centre the reset put the player at.
+        Maps whose streams read the creeps (object-vector cells) read them after the step
+        from ``info["eois_before_reset"]`` (a caught creep where it was caught), always.
         Returns whether a transition was learnt.
         """
         if info is not None and not info.get("transition", True):
@@ -464,11 +491,24 @@ class NeoRLAgent:
                                  "with a velocity suffix need the post-move velocity")
             body_t[:] = 0.0
             body_t[:min(4, before.size)] = before[:4]
-            eois_t = eois  # the streams' EoIs after the step (place maps do not read them)
         else:
             nxt = np.asarray(next_observation, dtype=np.float64)
             body_t[:] = nxt[:4]
-            eois_t = eois
+        eois_t = eois  # place maps do not read the EoIs after the step
+        if self.arrays.reads_eois:
+            # The streams' s': each creep where the step left it, a caught one where it was
+            # caught (not where it respawned), before any reset: the env's info says so.
+            seen = None if info is None else info.get("eois_before_reset")
+            if seen is None:
+                raise ValueError(f"{self.name} reads the creeps after the step: learn() needs the "
+                                 "env's info with 'eois_before_reset' (float64[C, 2], a caught "
+                                 "creep where it was caught)")
+            seen = np.asarray(seen, dtype=np.float64)
+            if seen.shape != (eois.shape[0], 2):
+                raise ValueError(f"info['eois_before_reset'] must be float64[{eois.shape[0]}, 2] "
+                                 f"(x, y per creep), got shape {seen.shape}")
+            eois_t = self._eois_t
+            eois_t[:, :2] = seen
         self._check_body(float(body_t[0]), float(body_t[1]), "the next observation")
         # s: the streams at decision time (the same kernel act ran).
         arbiter.observe_streams(self.mi, self.mf, obs, eois, self._st, self._kt, self._nst)
@@ -500,9 +540,10 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
         return BrownianAgent(seed=seed)
     return NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
-                      extent=_board_extent(extent), seed=seed, eoi_weights=eoi_weights,
+                      extent=extent if params is not None else _board_extent(extent), seed=seed,
+                      eoi_weights=eoi_weights,
                       velocity_max=config.velocity_max, num_eois=num_eois,
-                      learn_on=config.learn_on)
+                      learn_on=config.learn_on, object_vector_weight=config.object_vector_weight)
 
 
 def _board_params(board):

@@ -20,8 +20,9 @@ by ``horde.maps``. The velocity suffix ``v<V>`` (``horde.velocity``) is a
 modifier any modality takes: it multiplies the states by V² and changes nothing
 else.
 
-Names: ``N7`` (place cells), ``N7v3`` (place x velocity), maps joined by ``+``
-(``N3+N7v3+N23``), each map at most once. This module is pure Python (no numba),
+Names: ``N7`` (place cells), ``N7v3`` (place x velocity), ``O11`` / ``O11v5``
+(object-vector cells, ``horde.object_vector``), maps joined by ``+``
+(``N3+N7v3+N23+O11``), each map at most once. This module is pure Python (no numba),
 so the CLI can check names without compiling anything.
 """
 from __future__ import annotations
@@ -45,6 +46,8 @@ class Modality:
     kind: int = -1
     title: str = ""
     example: str = ""
+    reads_eois: bool = False
+    """Whether its streams read the EoIs after the step (the game tracks them: ``envs.waterworld.core.decide``)."""
 
     def check_resolution(self, n: int, name: str) -> None:
         """Raise ValueError if ``n`` is not a resolution this modality allows."""
@@ -101,6 +104,8 @@ def _load_builtin() -> None:
     # module level) keeps this module free of numba for the CLI's name checks.
     if "N" not in _REGISTRY:
         import horde.place  # noqa: F401
+    if "O" not in _REGISTRY:
+        import horde.object_vector  # noqa: F401
 
 
 def _grammar() -> str:

@@ -235,7 +235,31 @@ def game_step(kp, player, creeps, action, rng):
 
 
 @njit(cache=True, inline="always")
-def decide(kp, player, creeps, action, rng):
+def track_catches(kp, player, creeps, seen):
+    """After one frame: where each creep slot is as its stream of positions sees it.
+
+    seen: float64[C, 3] — x, y and a caught flag per slot; at the frame's start, x, y of
+    every slot not yet caught hold its position then (the positions the capture test
+    reads). A slot the frame caught keeps that position, where it was caught, and is
+    flagged (1.0); every other slot takes its creep's post-move position, the next
+    frame's start. The capture test is ``captures``, the step's own. player: the
+    post-move player.
+    """
+    two_r = 2.0 * kp[KP_RADIUS]
+    px = round_half_away(player[0])
+    py = round_half_away(player[1])
+    for i in range(creeps.shape[0]):
+        if seen[i, 2] != 0.0:
+            continue
+        if captures(two_r, px, py, seen, i):
+            seen[i, 2] = 1.0
+        else:
+            seen[i, 0] = creeps[i, CX]
+            seen[i, 1] = creeps[i, CY]
+
+
+@njit(cache=True, inline="always")
+def decide(kp, player, creeps, action, rng, seen, track):
     """One decision: ``action`` held for ``kp[KP_FRAME_SKIP]`` = k frames (PLE's ``frame_skip``).
 
     Returns ``(reward, n_good, n_bad, status, frames)``: the frames' rewards and
@@ -246,6 +270,14 @@ def decide(kp, player, creeps, action, rng):
     its last frame. A dead board can only be met on the first frame (a board left
     without GOOD creeps by a frame is a win), and plays no frame: no game time passes.
     With k = 1 this is ``game_step`` exactly (the same operations, the same draws).
+
+    With ``track`` (object-vector maps need it), ``seen: float64[C, 3]`` receives each
+    creep slot's x, y as a stream of its positions sees the decision end, before any
+    new deal: a creep caught during the decision where it was caught (not where it
+    respawned; a slot's first catch ends its stream), every other creep at its final
+    position, and in column 2 whether the slot was caught; on a dead board the
+    unchanged positions (``track_catches``). Without ``track`` seen is not touched
+    (any float64 2-D array will do). Tracking draws nothing: results are the same.
     """
     k = int(kp[KP_FRAME_SKIP])
     reward = 0.0
@@ -253,6 +285,11 @@ def decide(kp, player, creeps, action, rng):
     n_bad = 0
     status = PLAY_ON
     frames = 0
+    if track:
+        for i in range(creeps.shape[0]):
+            seen[i, 0] = creeps[i, CX]
+            seen[i, 1] = creeps[i, CY]
+            seen[i, 2] = 0.0
     for _ in range(k):
         r, g, b, status = game_step(kp, player, creeps, action, rng)
         if status == DEAD_BOARD:
@@ -261,6 +298,8 @@ def decide(kp, player, creeps, action, rng):
         reward += r
         n_good += g
         n_bad += b
+        if track:
+            track_catches(kp, player, creeps, seen)
         if status != PLAY_ON:
             break
     return reward, n_good, n_bad, status, frames
@@ -269,7 +308,8 @@ def decide(kp, player, creeps, action, rng):
 @njit(cache=True, inline="always")
 def advance(kp, player, creeps, action, rng):
     """``decide`` and, when the board is over, a fresh deal (the paper's restart)."""
-    reward, n_good, n_bad, status, _ = decide(kp, player, creeps, action, rng)
+    # no tracking: ``creeps`` stands in for the untouched ``seen``
+    reward, n_good, n_bad, status, _ = decide(kp, player, creeps, action, rng, creeps, False)
     if status != PLAY_ON:
         deal_board(kp, player, creeps, rng)
     return reward, n_good, n_bad, status
@@ -287,16 +327,18 @@ def write_observation(player, creeps, out):
 
 
 @njit(cache=True, inline="always")
-def env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info):
+def env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info, out_seen):
     """One decision of the API door (``decide``), in a single compiled call.
 
     ``out_info`` (float64[6]) receives the post-move player x, y (the transition's
     s', read after the decision's last frame, before any new deal), n_good, n_bad,
-    and the post-move vx, vy. With ``continuing`` the board is dealt anew after a win
-    or a dead board; otherwise it is left as it ended. Returns ``(reward, status,
-    frames)``.
+    and the post-move vx, vy; ``out_seen`` (float64[C, 3]) the creeps after the
+    decision as streams see them (``decide`` with tracking: a caught creep where it
+    was caught). With ``continuing`` the board is dealt anew after a win or a dead
+    board; otherwise it is left as it ended. Returns ``(reward, status, frames)``.
     """
-    reward, n_good, n_bad, status, frames = decide(kp, player, creeps, action, rng)
+    reward, n_good, n_bad, status, frames = decide(kp, player, creeps, action, rng, out_seen,
+                                                   True)
     out_info[0] = player[0]
     out_info[1] = player[1]
     out_info[2] = n_good
@@ -310,9 +352,10 @@ def env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info):
 
 
 @njit(cache=True, inline="always")
-def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info):
+def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info, out_seen):
     """``env_decide`` without the frame count: returns ``(reward, status)``."""
-    reward, status, _ = env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info)
+    reward, status, _ = env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info,
+                                   out_seen)
     return reward, status
 
 

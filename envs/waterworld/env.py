@@ -77,13 +77,18 @@ class WaterWorldEnv(gym.Env):
                     creeps), ``player_before_reset`` (float64[4], the post-move
                     x, y, vx, vy: the learners' s' when the board was reset),
                     ``frames`` (frames this step played: ``frame_skip``, fewer when
-                    it ended early, 0 on a dead board).
+                    it ended early, 0 on a dead board), ``eois_before_reset``
+                    (float64[C, 2], the creeps' x, y after the step as the
+                    object-vector streams see them, before any reset: a creep
+                    caught this step where it was caught, before it respawned;
+                    the others post-move).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window);
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
 
     Version history: v0 — first release, PLE's rules per docs/waterworld-rules.md;
-    ``frame_skip`` and a real ``fps`` added later (their defaults change nothing).
+    ``frame_skip`` and a real ``fps`` added later (their defaults change nothing); info
+    ``eois_before_reset`` added (nothing else changed).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
@@ -113,6 +118,7 @@ class WaterWorldEnv(gym.Env):
         self.state = WaterWorldState.empty(params)
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
         self._info = np.zeros(6, dtype=np.float64)
+        self._seen = np.zeros((params.num_creeps, 3), dtype=np.float64)  # x, y, caught
         self._over = False
         self._view = BoardView(params.fps)
 
@@ -147,7 +153,7 @@ class WaterWorldEnv(gym.Env):
         state = self.state
         reward, status, frames = env_decide(self._kp, state.player, state.creeps, int(action),
                                             self.np_random, self._continuing, self._obs,
-                                            self._info)
+                                            self._info, self._seen)
         g, b = int(self._info[2]), int(self._info[3])
         state.steps += 1
         state.good += g
@@ -159,7 +165,8 @@ class WaterWorldEnv(gym.Env):
         self._over = terminated
         info = {"captured_good": g, "captured_bad": b, "board_reset": reset and self._continuing,
                 "transition": status != DEAD_BOARD,
-                "player_before_reset": self._info[_BODY_AFTER], "frames": int(frames)}
+                "player_before_reset": self._info[_BODY_AFTER], "frames": int(frames),
+                "eois_before_reset": self._seen[:, :2].copy()}
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), float(reward), terminated, False, info

@@ -6,7 +6,12 @@ import pytest
 
 from envs.waterworld import GameParams, WaterWorldEnv
 from envs.waterworld import core
-from envs.waterworld.core import ACTION_RIGHT, DEAD_BOARD, PLAY_ON, WON, decide, game_step
+from envs.waterworld.core import ACTION_RIGHT, DEAD_BOARD, PLAY_ON, WON, game_step
+
+
+def decide(kp, player, creeps, action, rng):
+    """core.decide without tracking the streams' positions (``seen`` is left untouched)."""
+    return core.decide(kp, player, creeps, action, rng, creeps, False)
 
 P = GameParams()
 
@@ -75,6 +80,15 @@ def test_rewards_and_captures_of_the_frames_are_summed():
     assert got == (0.0, 1, 1, PLAY_ON, 3)
     assert np.array_equal(player, ref_player) and np.array_equal(c, ref_c)
     assert rng.random() == ref_rng.random()
+    # Tracked, the same decision (same draws, same board): each slot as its stream sees the
+    # decision end — the BAD creep where it was caught on frame 1 (not where its replacement
+    # went), the GOOD one where frame 3 caught it, the third where it ended.
+    player, c = board(creeps=creeps)
+    seen = np.full((3, 3), np.nan)
+    tracked = core.decide(GameParams(frame_skip=3).kernel_params(), player, c, ACTION_RIGHT,
+                          np.random.default_rng(seed), seen, True)
+    assert tracked == got and np.array_equal(c, ref_c)
+    assert seen.tolist() == [[112.0, 100.0, 1.0], [129.0, 100.0, 1.0], [30.0, 200.0, 0.0]]
 
 
 def test_a_dead_board_plays_no_frame():
