@@ -30,7 +30,10 @@ SUM_LAYERS = ("N3", "N7", "N23")
 _COLOURS = {"brownian": "black", "N3": "tab:blue", "N7": "tab:orange", "N23": "tab:green",
             "N3+N7+N23": "tab:red", "N10": "tab:blue", "N30": "tab:orange", "N50": "tab:green",
             "N70": "tab:red", "N90": "tab:purple", "N7v3": "tab:brown", "N10v3": "tab:pink",
-            "N23v3": "tab:olive", "N3+N7v3+N23": "tab:cyan", "N7v3+N10v3": "tab:purple"}
+            "N23v3": "tab:olive", "N3+N7v3+N23": "tab:cyan", "N7v3+N10v3": "tab:purple",
+            "O7": "tab:blue", "O11": "tab:orange", "O21": "tab:green", "O11v3": "tab:red",
+            "O11v5": "tab:purple", "N7+O11": "tab:olive", "N3+N7+N23+O11": "tab:pink",
+            "N7v3+O11v5": "tab:gray", "N7v3+N10v3+O11v5": "black"}
 
 
 def _pyplot():
