@@ -448,6 +448,12 @@ def report_outcome(outcome: Outcome, cfg: ExperimentConfig, file=None) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from experiments.config import PRESET_GRIDS
+
+    if args.experiment in PRESET_GRIDS:  # a grid of experiments (moving-rewards): one sweep
+        from experiments import moving_rewards
+
+        return moving_rewards.cmd_run(args)
     cfg = config_from_args(args.experiment, args)
     out = Path(args.out or Path("results") / cfg.name)
     outcome = run_experiment(cfg, out, workers=args.workers, address=args.address,

@@ -34,8 +34,10 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
 # (horde.agents.AgentConfig), by their names in those classes.
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
-               "reward_win", "noop")
-AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max")
+               "reward_win", "noop", "swap_rewards_at")
+AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "priorities",
+                "priority_rate")
+PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,12 @@ class RunParameters:
     """Bonus when no GOOD creep is left and the board is dealt again (+5)."""
     noop: bool = False
     """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
+    priorities: str = "static"
+    """The agent's EoI weights: ``static`` (the rewards at the start, fixed), ``oracle`` (the rewards paid now, told by the game) or ``learned`` (LMS on the reward; docs/moving-rewards.md)."""
+    priority_rate: float = 0.5
+    """LMS rate of learned priorities, in (0, 1] (docs/moving-rewards.md)."""
+    swap_rewards_at: int | None = None
+    """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
 
 
 @dataclass(frozen=True)
@@ -150,6 +158,16 @@ PRESETS: dict[str, ExperimentConfig] = {
     "modalities": ExperimentConfig(
         name="modalities", agents=("N7", "N23", "N3+N7+N23", "N7v3", "N10v3", "N23v3",
                                    "N3+N7v3+N23", "N7v3+N10v3")),
+    # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run.
+    "moving-rewards": ExperimentConfig(
+        name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3"), swap_rewards_at=75_000),
+}
+# Presets that are a grid of experiments (experiments.moving_rewards runs them as a sweep):
+# every priorities mode, with the swap and without it (the control, same seeds).
+# Baselines that only see the reward (mono, dqn, ppo) join by being added to the preset's
+# agents once their issue lands: the grid and the report take any agent.
+PRESET_GRIDS: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {
+    "moving-rewards": (("priorities", PRIORITIES), ("swap_rewards_at", (75_000, None))),
 }
 
 
@@ -196,8 +214,17 @@ def _field_types(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
 
+def _optional_int(t) -> bool:
+    """Whether a declared type is ``int | None`` (a step index or none)."""
+    args = typing.get_args(t)
+    return typing.get_origin(t) in (typing.Union, getattr(__import__("types"), "UnionType", None)) \
+        and set(args) == {int, type(None)}
+
+
 def _type_name(cls: type, f: dataclasses.Field) -> str:
     t = _field_types(cls)[f.name]
+    if _optional_int(t):
+        return "int or none"
     return "list of str" if typing.get_origin(t) is tuple else t.__name__
 
 
@@ -215,6 +242,13 @@ def parse_value(key: str, text: str, cls: type = ExperimentConfig) -> Any:
     s = text.strip()
     if typing.get_origin(t) is tuple:
         return tuple(a.strip() for a in s.split(",") if a.strip())
+    if _optional_int(t):
+        if s.lower() in ("none", "never"):
+            return None
+        try:
+            return int(s)
+        except ValueError:
+            raise ValueError(f"{key}={text!r}: expected an integer or none") from None
     if t is bool:
         if s.lower() in _TRUE:
             return True
@@ -257,6 +291,12 @@ def _coerce(key: str, value: Any, cls: type = ExperimentConfig) -> Any:
         if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
             return tuple(value)
         raise ValueError(f"{key}={value!r}: expected a list of strings")
+    if _optional_int(t):
+        if value is None or isinstance(value, str):
+            return parse_value(key, "none" if value is None else value, cls)
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise ValueError(f"{key}={value!r}: expected an integer or \"none\"")
     if t is bool:
         if isinstance(value, bool):
             return value
@@ -361,6 +401,10 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("height", cfg.height >= 8, "must be >= 8 pixels"),
         ("num_creeps", cfg.num_creeps >= 1, "must be >= 1"),
         ("fps", cfg.fps >= 1, "must be >= 1"),
+        ("priorities", cfg.priorities in PRIORITIES, f"must be one of {', '.join(PRIORITIES)}"),
+        ("priority_rate", 0.0 < cfg.priority_rate <= 1.0, "must be in (0, 1]"),
+        ("swap_rewards_at", cfg.swap_rewards_at is None or cfg.swap_rewards_at >= 0,
+         "must be none (never) or a step index >= 0"),
     ]
     for key, ok, allowed in checks:
         if not ok:

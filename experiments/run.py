@@ -13,7 +13,10 @@ give bit-identical reward traces.  Per step the loop lets the agent choose
 from the player's cell and the creeps, plays the step, lets every learner learn
 from the body transition (none on a dead board, status 2; s' is the post-move
 position, read before the board is dealt anew), and deals a new board when the
-game is over, as the paper restarts it.
+game is over, as the paper restarts it.  Moving rewards (``swap_rewards_at``)
+switch the game's kernel parameters at that step; the agent's priorities
+(static, oracle, learned: horde.arbiter) are updated in the loop by the kernel the
+API doors call too.
 """
 from __future__ import annotations
 
@@ -23,11 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
+from envs.waterworld.core import (BAD, CKIND, CX, CY, DEAD_BOARD, GOOD, PLAY_ON, deal_board,
+                                  game_step, kind_reward, set_swapped)
 from envs.waterworld.params import GameParams
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
-from horde.arbiter import act, random_action
+from horde.arbiter import LEARNED, ORACLE, act, learn_priorities, random_action
 from horde.learners import learn_from_body
 from horde.maps import KERNEL_MODULES, Board, MapArrays
 
@@ -66,14 +70,17 @@ def _build_run_loop(salt):
     # counting is switched off: see horde._jit.NO_REFCOUNT.
     @njit(cache=True, **NO_REFCOUNT)
     def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, mi, mf, scales,
-                 epsilon, alpha, gamma, terminate, w_good, w_bad, eois, st_tm1, kt_tm1, nst_tm1,
-                 st_t, kt_t, nst_t, es, ek, y, qtot, rewards):
+                 epsilon, alpha, gamma, terminate, w, priorities, rate, swap, eois, st_tm1,
+                 kt_tm1, nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot, rewards):
         """Play ``steps`` steps; returns (good, bad, resets, transitions).
 
         kp: float64[8] game parameters; player: float64[4]; creeps: float64[C, 7]
         (dealt already); brownian: bool (then the table arguments are unused);
         q: float32[total]; mi, mf: the compiled map arrays (horde.maps); scales:
-        float64[M]; alpha, gamma: float32; eois: float64[C, 3]; st_*, kt_*: int64[M, J]
+        float64[M]; alpha, gamma: float32; w: float64[2] the priorities (w_GOOD, w_BAD),
+        updated in place by ``priorities`` (horde.arbiter STATIC / ORACLE / LEARNED, LMS
+        rate ``rate``); swap: the step from which the rewards swap (-1: never; kp is
+        changed in place); eois: float64[C, 3]; st_*, kt_*: int64[M, J]
         and nst_*: int64[M] the maps' streams before (tm1) / after (t) the step;
         es, ek: int64[M, C]; y: float32[max K], qtot: float64[4] scratch;
         rewards: int8[steps] out.
@@ -84,14 +91,21 @@ def _build_run_loop(salt):
         resets = 0
         transitions = 0
         for t in range(steps):
+            if t == swap:
+                set_swapped(kp, True)  # moving rewards: from this step on
+            if priorities == ORACLE:  # told what the game pays now
+                w[0] = kind_reward(kp, GOOD)
+                w[1] = kind_reward(kp, BAD)
             if brownian:
                 a = random_action(agent_rng)
             else:
-                _fill_eois(creeps, w_good, w_bad, eois)
+                _fill_eois(creeps, w[0], w[1], eois)
                 # writes st_tm1: the maps' streams before the move
                 a = act(q, mi, mf, player, eois, scales, epsilon, agent_rng, st_tm1, kt_tm1,
                         nst_tm1, es, ek, qtot)
             reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
+            if priorities == LEARNED:
+                learn_priorities(w, reward, g, b, rate)
             if status != DEAD_BOARD:
                 transitions += 1
                 if not brownian:
@@ -160,6 +174,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         es, ek = (b[:0] for b in arrays.eoi_buffers())
         y = np.zeros(1, dtype=np.float32)
         alpha, gamma, terminate, epsilon = np.float32(0.1), np.float32(0.9), True, 0.0
+        w, priorities, rate = np.zeros(2, dtype=np.float64), 0, 0.0
     else:
         brownian = False
         q, mi, mf, scales = agent.q, agent.mi, agent.mf, agent.scales
@@ -168,12 +183,14 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         es, ek, y = agent._es, agent._ek, agent._y
         alpha, gamma = agent.alpha32, agent.gamma32
         terminate, epsilon = agent.config.terminate, float(agent.config.epsilon)
+        w, priorities, rate = agent.w, agent.priority_code, float(agent.config.priority_rate)
+    swap = -1 if game_params.swap_rewards_at is None else int(game_params.swap_rewards_at)
     rewards = np.zeros(steps, dtype=np.int8)
 
     args = (kp, player, creeps, game_rng)
     rest = (brownian, agent.rng, q, mi, mf, scales, epsilon, alpha, gamma, terminate,
-            float(game_params.reward_good), float(game_params.reward_bad), eois, st_tm1, kt_tm1,
-            nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot)
+            w, priorities, rate, swap, eois, st_tm1, kt_tm1, nst_tm1, st_t, kt_t, nst_t, es, ek,
+            y, qtot)
     run_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
     t0 = time.perf_counter()
     good, bad, resets, transitions = run_loop(*args, steps, *rest, rewards)

@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from horde import arbiter, learners
-from horde.arbiter import Scale
+from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
 from horde.maps import Board, MapArrays
 from horde.modality import MapSpec, maps_name, parse_maps
 from horde.nres import MapSet
@@ -75,6 +75,12 @@ class AgentConfig:
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
     velocity_max: float = VELOCITY_MAX
     """Half-width (pixels/s) of the velocity grid of maps with a velocity suffix ``v<V>``, > 0."""
+    priorities: str = "static"
+    """The EoI weights (w_GOOD, w_BAD): ``static`` (the game's rewards at the start, fixed),
+    ``oracle`` (the rewards the game pays now, told by the env) or ``learned`` (from 0, by
+    least mean squares of each step's reward on its captures by kind; docs/moving-rewards.md)."""
+    priority_rate: float = PRIORITY_RATE
+    """LMS rate of ``learned`` priorities, in (0, 1] (unused otherwise)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -105,6 +111,12 @@ class AgentConfig:
         except ValueError as exc:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "scale", sc.value)
+        try:
+            object.__setattr__(self, "priorities", PRIORITIES[priorities_code(self.priorities)])
+        except ValueError as exc:
+            raise ValueError(f"AgentConfig.{exc}") from None
+        object.__setattr__(self, "priority_rate",
+                           _real("priority_rate", self.priority_rate, 0.0, 1.0, lo_open=True))
 
     @property
     def is_brownian(self) -> bool:
@@ -189,8 +201,9 @@ class NeoRLAgent:
     scale, epsilon, velocity_max: see AgentConfig; extent: (W − 2r, H − 2r), the
     square the player lives in (``GameParams.extent``; a GameParams or an env is taken
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
-    eoi_weights: (w_GOOD, w_BAD), the reward of each creep kind (paper: +1, −1);
-    num_eois: creeps per step (sizes the buffers; the API door adapts to the
+    eoi_weights: the initial priorities (w_GOOD, w_BAD), the reward of each creep kind
+    (paper: +1, −1; default (0, 0) for ``priorities="learned"``); priorities,
+    priority_rate: see AgentConfig (the current weights are ``w``: float64[2]); num_eois: creeps per step (sizes the buffers; the API door adapts to the
     observation).
 
     Arrays (the state the compiled kernels work on): ``q: float32[total]`` all
@@ -200,12 +213,14 @@ class NeoRLAgent:
 
     def __init__(self, resolutions=(3, 7, 23), alpha=0.1, gamma=0.9, terminate=True,
                  scale="area", epsilon=0.0, extent=(226.0, 226.0), seed=None, *,
-                 rng: np.random.Generator | None = None, eoi_weights=(1.0, -1.0),
-                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8):
+                 rng: np.random.Generator | None = None, eoi_weights=None,
+                 tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
+                 priorities="static", priority_rate=PRIORITY_RATE):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
-                                  velocity_max=velocity_max)
+                                  velocity_max=velocity_max, priorities=priorities,
+                                  priority_rate=priority_rate)
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -234,7 +249,12 @@ class NeoRLAgent:
         self.scales = arbiter.map_scales(self.specs, self.config.scale)
         self.alpha32 = np.float32(self.config.alpha)
         self.gamma32 = np.float32(self.config.gamma)
-        self.eoi_weights = (float(eoi_weights[0]), float(eoi_weights[1]))
+        if eoi_weights is None:
+            eoi_weights = (0.0, 0.0) if self.config.priorities == "learned" else (1.0, -1.0)
+        self.w = np.array([float(eoi_weights[0]), float(eoi_weights[1])], dtype=np.float64)
+        if not np.isfinite(self.w).all():
+            raise ValueError(f"eoi_weights must be two finite numbers (w_GOOD, w_BAD), got {eoi_weights!r}")
+        self.priority_code = priorities_code(self.config.priorities)
         self.rng = _check_rng(rng, seed)
         self.steps = 0
         # Scratch buffers shared with the kernels: no allocation per step.
@@ -277,6 +297,11 @@ class NeoRLAgent:
     @property
     def num_learners(self) -> int:
         return self.mapset.num_learners
+
+    @property
+    def eoi_weights(self) -> tuple[float, float]:
+        """The current priorities (w_GOOD, w_BAD): the arbiter's weight of each creep kind."""
+        return float(self.w[0]), float(self.w[1])
 
     def __repr__(self):
         c = self.config
@@ -398,7 +423,7 @@ class NeoRLAgent:
         if self._eois.shape[0] != c:
             self._resize_eois(c)
         self._check_body(float(obs[0]), float(obs[1]), "the observation")
-        arbiter.eois_from_observation(obs, self.eoi_weights[0], self.eoi_weights[1], self._eois)
+        arbiter.eois_from_observation(obs, self.w[0], self.w[1], self._eois)
         return obs, self._eois
 
     def eois_from_observation(self, observation) -> np.ndarray:
@@ -412,7 +437,34 @@ class NeoRLAgent:
                                self.config.epsilon, self.rng, self._st, self._kt, self._nst,
                                self._es, self._ek, self._qtot))
 
-    def learn(self, observation, action, next_observation, info=None) -> bool:
+    def begin(self, info=None) -> None:
+        """After ``env.reset()``: an oracle reads the rewards the game pays from its info.
+
+        ``info["kind_rewards"]`` = (reward of a GOOD creep, of a BAD one) now; the envs put
+        it in the reset info when they move rewards. Nothing to do otherwise.
+        """
+        if self.priority_code == ORACLE and info is not None and "kind_rewards" in info:
+            self._tell_rewards(info)
+
+    def _tell_rewards(self, info) -> None:
+        kr = info["kind_rewards"]
+        self.w[0], self.w[1] = float(kr[0]), float(kr[1])
+
+    def _learn_priorities(self, info, reward) -> None:
+        """The priorities' update from one env step (before the learners': on every step)."""
+        if self.priority_code == LEARNED:
+            if reward is None or info is None or "captured_good" not in info:
+                raise ValueError("priorities='learned' learns from the step's reward and captures: "
+                                 "call learn(..., info, reward=reward) with the env's step info")
+            arbiter.learn_priorities(self.w, float(reward), int(info["captured_good"]),
+                                     int(info["captured_bad"]), self.config.priority_rate)
+        elif self.priority_code == ORACLE:
+            if info is None or "kind_rewards" not in info:
+                raise ValueError("priorities='oracle' is told the rewards by the env: "
+                                 "learn(..., info) needs info['kind_rewards'] (the env's step info)")
+            self._tell_rewards(info)
+
+    def learn(self, observation, action, next_observation, info=None, *, reward=None) -> bool:
         """Update every learner from the body transition observation -> next_observation.
 
         info (the env's step info) decides what the transition is:
@@ -420,8 +472,12 @@ class NeoRLAgent:
         nothing is learnt; ``info["board_reset"]`` True means next_observation
         already shows the new board, so s' is read from ``info["player_before_reset"]``
         (the post-move x, y, vx, vy), never the centre the reset put the player at.
+        Priorities: ``learned`` takes one LMS step on ``reward`` (the step's reward) and
+        ``info["captured_good"]``, ``info["captured_bad"]``; ``oracle`` reads
+        ``info["kind_rewards"]`` (what the game pays from the next step on).
         Returns whether a transition was learnt.
         """
+        self._learn_priorities(info, reward)
         if info is not None and not info.get("transition", True):
             return False
         a = int(action)
@@ -466,8 +522,13 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
     if not isinstance(config, AgentConfig):
         raise ValueError(f"config must be an AgentConfig, got {type(config).__name__}")
     params = _board_params(extent)
-    if eoi_weights is None:
-        eoi_weights = (params.reward_good, params.reward_bad) if params is not None else (1.0, -1.0)
+    if eoi_weights is None and config.priorities == "learned":
+        eoi_weights = (0.0, 0.0)
+    elif eoi_weights is None:
+        rg, rb = (params.reward_good, params.reward_bad) if params is not None else (1.0, -1.0)
+        swapped0 = (config.priorities == "oracle" and params is not None
+                    and getattr(params, "swapped", lambda steps: False)(0))
+        eoi_weights = (rb, rg) if swapped0 else (rg, rb)
     if num_eois is None:
         num_eois = params.num_creeps if params is not None else 8
     if config.is_brownian:
@@ -475,7 +536,8 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
     return NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                       terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
                       extent=_board_extent(extent), seed=seed, eoi_weights=eoi_weights,
-                      velocity_max=config.velocity_max, num_eois=num_eois)
+                      velocity_max=config.velocity_max, num_eois=num_eois,
+                      priorities=config.priorities, priority_rate=config.priority_rate)
 
 
 def _board_params(board):

@@ -82,6 +82,40 @@ def eois_from_observation(obs, w_good, w_bad, eois):
         eois[j, 2] = w_good if obs[6 + 3 * j] > 0.0 else w_bad
 
 
+PRIORITIES = ("static", "oracle", "learned")
+"""How the EoI weights (w_GOOD, w_BAD), the agent's priorities, are set (docs/moving-rewards.md):
+``static`` the rewards of the game at the start, fixed; ``oracle`` the rewards the game pays
+now, told by the env; ``learned`` from 0 by least mean squares on the reward alone."""
+STATIC, ORACLE, LEARNED = range(3)
+PRIORITY_RATE = 0.5
+"""Default LMS rate of learned priorities (why 0.5: docs/moving-rewards.md)."""
+
+
+def priorities_code(priorities) -> int:
+    """STATIC / ORACLE / LEARNED of a priorities name, or ValueError naming the allowed ones."""
+    try:
+        return PRIORITIES.index(str(priorities).strip().lower())
+    except ValueError:
+        raise ValueError(f"priorities={priorities!r} not allowed; choose one of "
+                         f"{list(PRIORITIES)}") from None
+
+
+@njit(cache=True, inline="always")
+def learn_priorities(w, reward, n_good, n_bad, rate):
+    """One LMS step of the priorities w = float64[2] (w_GOOD, w_BAD) on one game step.
+
+    The step's reward regressed on its captures by kind: with the prediction
+    ``p = w_GOOD n_good + w_BAD n_bad`` and the error ``e = reward - p`` (computed
+    before either weight moves), ``w_k += rate * e * n_k``. A step without captures
+    changes nothing.
+    """
+    if n_good == 0 and n_bad == 0:
+        return
+    err = reward - (w[0] * n_good + w[1] * n_bad)
+    w[0] += rate * err * n_good
+    w[1] += rate * err * n_bad
+
+
 def map_scales(maps, scale) -> np.ndarray:
     """float64[M]: scale_N for each map (maps: a name, resolutions or MapSpecs)."""
     from horde.modality import as_specs

@@ -5,7 +5,7 @@ JSON, read with ``np.load(..., allow_pickle=False)`` and nothing else:
 ``tables`` (the agent's flat float32 buffer, every map's ``Q[s, a, k]`` in map
 order, see horde.learners) and ``metadata`` (a JSON string: format, format
 version, package version, agent name and maps, hyper-parameters, extent, EoI
-weights, steps seen, the generator's state, and a CRC-32 of the tables).
+weights (the current priorities w, learned or told: kept), steps seen, the generator's state, and a CRC-32 of the tables).
 Anything else — a truncated download, flipped bytes, some other .npz — is
 refused with :class:`CheckpointError` (a ValueError) saying what is wrong.
 Nothing is written over an existing file unless ``overwrite=True``; the file
@@ -191,6 +191,7 @@ def load(path):
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
                            eoi_weights=weights, tables=tables,
-                           velocity_max=config.velocity_max)
+                           velocity_max=config.velocity_max, priorities=config.priorities,
+                           priority_rate=config.priority_rate)
     agent.steps = steps
     return agent

@@ -26,8 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .params import (KP_DT, KP_HEIGHT, KP_R_BAD, KP_R_GOOD, KP_R_WIN, KP_RADIUS, KP_V0,
-                     KP_WIDTH)
+from .params import (KP_DT, KP_HEIGHT, KP_PAYING, KP_R_BAD, KP_R_GOOD, KP_R_WIN, KP_RADIUS,
+                     KP_V0, KP_WIDTH)
 
 # Column of each creep attribute in ``creeps[C, 7]``.
 CX, CY, CDX, CDY, CSPEED, CJITTER, CKIND = range(7)
@@ -38,9 +38,9 @@ GOOD, BAD = 1.0, -1.0
 PLAY_ON = 0
 """The step was played and the board goes on."""
 WON = 1
-"""No GOOD creep is left after the captures: the board must be dealt anew."""
+"""No GOOD creep (after a reward swap: no BAD creep) is left after the captures: the board must be dealt anew."""
 DEAD_BOARD = 2
-"""The board was dealt without any GOOD creep: the step did nothing and paid 0."""
+"""The board was dealt without any GOOD creep (after a swap: BAD): the step did nothing and paid 0."""
 
 ACTION_UP, ACTION_LEFT, ACTION_RIGHT, ACTION_DOWN, ACTION_NOOP = range(5)
 
@@ -188,7 +188,40 @@ def move_creeps(kp, creeps):
 
 
 @njit(cache=True, inline="always")
+def pays_good(kp, kind):
+    """Whether a creep of ``kind`` pays ``reward_good`` now (the paying kind, ``kp[KP_PAYING]``).
+
+    The one rule of moving rewards: the capture reward, the win and the dead board all
+    follow it. Before any swap the paying kind is GOOD and this is ``kind > 0``.
+    """
+    return kind * kp[KP_PAYING] > 0.0
+
+
+@njit(cache=True, inline="always")
+def kind_reward(kp, kind):
+    """The reward a captured creep of ``kind`` pays now."""
+    return kp[KP_R_GOOD] if pays_good(kp, kind) else kp[KP_R_BAD]
+
+
+@njit(cache=True, inline="always")
+def set_swapped(kp, swapped):
+    """Moving rewards: the kinds' roles from now on (swapped: BAD pays ``reward_good``)."""
+    kp[KP_PAYING] = BAD if swapped else GOOD
+
+
+@njit(cache=True, inline="always")
+def count_paying(kp, creeps):
+    """Creeps of the kind that pays ``reward_good`` now (GOOD unless the rewards swapped)."""
+    n = 0
+    for i in range(creeps.shape[0]):
+        if pays_good(kp, creeps[i, CKIND]):
+            n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
 def count_good(creeps):
+    """GOOD creeps on the board (by kind, whichever kind pays)."""
     n = 0
     for i in range(creeps.shape[0]):
         if creeps[i, CKIND] > 0.0:
@@ -203,10 +236,13 @@ def game_step(kp, player, creeps, action, rng):
     1. thrust and move the player; 2. test captures against the creeps' positions
     of the previous step; 3. replace each captured creep at once; 4. no GOOD creep
     left after the replacements: the win bonus and status WON; 5. move the creeps.
+    After a reward swap (``set_swapped``) "GOOD" in 4 and in the dead-board test reads
+    "of the kind that pays ``reward_good``" (``pays_good``); n_good, n_bad count the
+    captures by kind, as observed.
     With status WON or DEAD_BOARD the caller deals the board anew (``deal_board``),
     after reading the player's post-move position if it needs the transition.
     """
-    if count_good(creeps) == 0:
+    if count_paying(kp, creeps) == 0:
         # A board dealt without GOOD creeps: PLE is over at once and pays 0 for the step.
         return 0.0, 0, 0, DEAD_BOARD
     move_player(kp, player, action)
@@ -220,13 +256,12 @@ def game_step(kp, player, creeps, action, rng):
         if captures(two_r, px, py, creeps, i):
             if creeps[i, CKIND] > 0.0:
                 n_good += 1
-                reward += kp[KP_R_GOOD]
             else:
                 n_bad += 1
-                reward += kp[KP_R_BAD]
+            reward += kind_reward(kp, creeps[i, CKIND])
             spawn_creep(kp, player, creeps, i, rng)
     status = PLAY_ON
-    if count_good(creeps) == 0:
+    if count_paying(kp, creeps) == 0:
         # Taking the last GOOD creep wins only when its replacement is BAD (PLE's order).
         reward += kp[KP_R_WIN]
         status = WON

@@ -14,6 +14,11 @@ import numpy as np
 
 # Index of each entry of the float64 vector that the compiled kernels receive.
 KP_WIDTH, KP_HEIGHT, KP_RADIUS, KP_V0, KP_DT, KP_R_GOOD, KP_R_BAD, KP_R_WIN = range(8)
+KP_PAYING = 8
+"""The kind (+1 GOOD, -1 BAD) that pays ``reward_good`` now; the other pays ``reward_bad``.
+
+GOOD until ``swap_rewards_at``, BAD from then on (moving rewards, envs.waterworld.core.set_swapped)."""
+NUM_KP = 9
 
 ACTION_NAMES = ("up", "left", "right", "down", "noop")
 """Action i thrusts as named; 4 (NOOP) exists only with ``noop=True``."""
@@ -53,6 +58,10 @@ class GameParams:
     """Bonus when no GOOD creep is left after a step's captures (the paper: +5)."""
     noop: bool = False
     """Offer PLE's NOOP as action 4 (the paper's agent uses the four thrusts only)."""
+    swap_rewards_at: int | None = None
+    """Moving rewards: from this step (counted from 0 since the reset) on, the kinds swap roles —
+    a GOOD creep pays ``reward_bad``, a BAD one ``reward_good``, and the win and dead-board
+    rules follow the kind that now pays ``reward_good``; the observed kinds stay. None: never."""
 
     def __post_init__(self) -> None:
         _check_int("width", self.width, 32, 4096)
@@ -63,6 +72,15 @@ class GameParams:
             _check_real(name, getattr(self, name))
         if not isinstance(self.noop, (bool, np.bool_)):
             raise ValueError(f"noop must be True or False, got {self.noop!r}")
+        s = self.swap_rewards_at
+        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
+            raise ValueError(f"swap_rewards_at must be None (never) or a step index >= 0, got {s!r}")
+        if s is not None:
+            object.__setattr__(self, "swap_rewards_at", int(s))
+
+    def swapped(self, steps: int) -> bool:
+        """Whether the kinds have swapped roles for the step played after ``steps`` steps."""
+        return self.swap_rewards_at is not None and steps >= self.swap_rewards_at
 
     @property
     def radius(self) -> int:
@@ -95,8 +113,8 @@ class GameParams:
         return 4 + 3 * self.num_creeps
 
     def kernel_params(self) -> np.ndarray:
-        """float64[8] vector for the compiled kernels (indices ``KP_*``)."""
-        kp = np.empty(8, dtype=np.float64)
+        """float64[NUM_KP] vector for the compiled kernels (indices ``KP_*``), before any swap."""
+        kp = np.empty(NUM_KP, dtype=np.float64)
         kp[KP_WIDTH] = self.width
         kp[KP_HEIGHT] = self.height
         kp[KP_RADIUS] = self.radius
@@ -105,4 +123,5 @@ class GameParams:
         kp[KP_R_GOOD] = self.reward_good
         kp[KP_R_BAD] = self.reward_bad
         kp[KP_R_WIN] = self.reward_win
+        kp[KP_PAYING] = 1.0  # GOOD pays reward_good (core.set_swapped changes it)
         return kp

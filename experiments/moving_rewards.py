@@ -1,0 +1,195 @@
+"""Moving rewards: does changing priorities during an agent's life need retraining?
+
+The experiment (``horde run moving-rewards``, docs/moving-rewards.md) is a grid of
+ordinary experiments run as one sweep (experiments.sweep): every priorities mode
+(``static``, ``oracle``, ``learned``) with the rewards swapped at ``swap_rewards_at``
+and without the swap (the control). Seeds are common random numbers — run i of
+agent A has the seed ``run_seed(S, A, i)`` at every point — so a swapped run and
+its control are the same run, step for step, up to the swap.
+
+Layout: ``OUT/sweep.json`` and one results directory per point,
+``OUT/priorities=<p>,swap_rewards_at=<s>/`` (``None``: the control). The report
+(``horde report OUT``, claim 6) reads such a sweep as agents named
+``<agent> (<priorities>)`` (swapped) and ``<agent> (<priorities>, control)``.
+
+Recovery (:func:`recovery`): on the curves averaged over runs, the first t >= 0
+such that the swapped agent's mean reward over ``[swap + t, swap + t + W)``
+(W = ``RECOVERY_WINDOW``) is at least ``RECOVERY_FRACTION`` of the control's over
+the same window; ``inf`` ("never") if no such window fits in the run.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from experiments import store
+
+RECOVERY_WINDOW = 5_000
+RECOVERY_FRACTION = 0.9
+CONTROL = "control"
+NEVER = math.inf
+
+
+# --------------------------------------------------------------------------- the measure
+def recovery(swapped: np.ndarray, control: np.ndarray, swap: int,
+             window: int = RECOVERY_WINDOW, fraction: float = RECOVERY_FRACTION) -> float:
+    """Steps after ``swap`` until the swapped curve recovers; ``inf`` if it never does.
+
+    swapped, control: float[T] curves (reward per step averaged over runs) of the same
+    length. The first t >= 0 with ``mean(swapped[swap+t : swap+t+window]) >= fraction *
+    mean(control[swap+t : swap+t+window])``; windows never reach back before the swap.
+    """
+    s = np.asarray(swapped, dtype=np.float64)
+    c = np.asarray(control, dtype=np.float64)
+    if s.shape != c.shape or s.ndim != 1:
+        raise ValueError(f"swapped and control must be curves of the same length, got {s.shape}, {c.shape}")
+    if isinstance(swap, bool) or not isinstance(swap, (int, np.integer)) or not 0 <= swap <= s.size:
+        raise ValueError(f"swap must be a step in [0, {s.size}], got {swap!r}")
+    n = s.size - swap - window + 1  # windows that fit
+    if n <= 0:
+        return NEVER
+    cs = np.concatenate([[0.0], np.cumsum(s[swap:])])
+    cc = np.concatenate([[0.0], np.cumsum(c[swap:])])
+    ws = cs[window:window + n] - cs[:n]
+    wc = cc[window:window + n] - cc[:n]
+    hit = np.flatnonzero(ws >= fraction * wc)
+    return float(hit[0]) if hit.size else NEVER
+
+
+def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int | None = None,
+                seed: int | None = None, window: int = RECOVERY_WINDOW,
+                fraction: float = RECOVERY_FRACTION) -> tuple[float, float, float]:
+    """(recovery, low, high): recovery of the run-averaged curves and its paired bootstrap 95% CI.
+
+    swapped, control: reward[R, T] of the same R runs (run i of both has the same seed),
+    resampled together (pairs kept). ``inf`` bounds mean "never" in that share of draws.
+    """
+    from experiments.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
+
+    draws = BOOTSTRAP_DRAWS if draws is None else draws
+    seed = BOOTSTRAP_SEED if seed is None else seed
+    s = np.asarray(swapped)
+    c = np.asarray(control)
+    if s.shape != c.shape or s.ndim != 2:
+        raise ValueError(f"swapped and control must be reward[runs, steps] of one shape, got {s.shape}, {c.shape}")
+    # Only the steps from the swap on enter the measure.
+    s_after = s[:, swap:].astype(np.float32)
+    c_after = c[:, swap:].astype(np.float32)
+    r = s.shape[0]
+    est = recovery(s_after.mean(axis=0, dtype=np.float64), c_after.mean(axis=0, dtype=np.float64), 0,
+                   window, fraction)
+    if r < 2:
+        return est, math.nan, math.nan
+    rng = np.random.Generator(np.random.PCG64(seed))
+    vals = np.empty(draws)
+    for k in range(draws):
+        wts = np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float32) / r
+        vals[k] = recovery((wts @ s_after).astype(np.float64), (wts @ c_after).astype(np.float64), 0,
+                           window, fraction)
+    lo, hi = np.quantile(vals, [0.025, 0.975], method="inverted_cdf")
+    return est, float(lo), float(hi)
+
+
+# --------------------------------------------------------------------------- the results
+def agent_label(agent: str, priorities: str, control: bool) -> str:
+    """How the report names an agent of a moving-rewards point: ``N7 (learned)``, ``N7 (learned, control)``."""
+    return f"{agent} ({priorities}, {CONTROL})" if control else f"{agent} ({priorities})"
+
+
+def parse_label(label: str) -> tuple[str, str, bool] | None:
+    """(agent, priorities, control) of a label made by :func:`agent_label`, else None."""
+    head, sep, tail = label.partition(" (")
+    if not sep or not tail.endswith(")"):
+        return None
+    parts = [p.strip() for p in tail[:-1].split(",")]
+    if len(parts) == 1:
+        return head, parts[0], False
+    if len(parts) == 2 and parts[1] == CONTROL:
+        return head, parts[0], True
+    return None
+
+
+def is_moving_sweep(d: Path) -> bool:
+    """Whether ``d`` is a sweep over ``swap_rewards_at`` (a moving-rewards experiment)."""
+    try:
+        sweep = store.read_json(d / "sweep.json", "")
+    except ValueError:
+        return False
+    return any(k == "swap_rewards_at" for k, _ in sweep.get("grid", []))
+
+
+def find_moving(paths: Iterable[str | Path]) -> list[Path]:
+    """Moving-rewards sweeps named by ``paths`` or found below them (any depth)."""
+    found = []
+    for p in map(Path, paths):
+        if not p.is_dir():
+            continue
+        for d in [p, *sorted(q.parent for q in p.rglob("sweep.json"))]:
+            if is_moving_sweep(d) and d.resolve() not in {f.resolve() for f in found}:
+                found.append(d)
+    return found
+
+
+def load_moving(d: Path) -> list[tuple[str, np.ndarray, str, int | None]]:
+    """Every (label, reward int8[R, T], source dir, swap step) of a moving-rewards sweep."""
+    sweep = store.read_json(d / "sweep.json", f"{d}: no sweep.json")
+    out = []
+    for p in sweep.get("points", []):
+        values = p["values"]
+        pri = values.get("priorities", sweep.get("base", {}).get("priorities", "static"))
+        swap = values.get("swap_rewards_at", sweep.get("base", {}).get("swap_rewards_at"))
+        pd = d / p["dir"]
+        if not (pd / store.MANIFEST).is_file():
+            continue
+        for agent in store.list_agents(pd):
+            reward = store.load_agent(pd, agent)["reward"]
+            out.append((agent_label(agent, pri, swap is None), reward, str(pd), swap))
+    return out
+
+
+def pairs(data: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """(agent, priorities, swapped label) for every swapped agent of ``data`` whose control is there too."""
+    out = []
+    for label in data:
+        parsed = parse_label(label)
+        if parsed and not parsed[2] and agent_label(parsed[0], parsed[1], True) in data:
+            out.append((parsed[0], parsed[1], label))
+    return out
+
+
+# --------------------------------------------------------------------------- the job
+def cmd_run(args) -> int:
+    """``horde run moving-rewards``: the preset's grid as one sweep, then claim 6's numbers."""
+    from experiments import sweep
+    from experiments.config import PRESET_GRIDS, parse_set
+
+    if any(k in ("priorities",) for k in parse_set(args.set_items)):
+        raise ValueError(f"{args.experiment} runs every priorities mode: do not --set priorities")
+    overrides = {"runs": args.runs, "steps": args.steps, "seed": args.seed,
+                 "agents": tuple(a.strip() for a in args.agents.split(",") if a.strip())
+                 if args.agents is not None else None}
+    base = sweep.build_base(args.experiment, args.config, overrides, args.set_items)
+    if base.swap_rewards_at is None or base.swap_rewards_at >= base.steps:
+        raise ValueError(f"{args.experiment}: swap_rewards_at={base.swap_rewards_at!r} must be a step "
+                         f"inside the run (0 .. {base.steps - 1})")
+    grid = [(k, tuple(base.swap_rewards_at if (k == "swap_rewards_at" and v is not None) else v
+                      for v in vals)) for k, vals in PRESET_GRIDS[args.experiment]]
+    out = Path(args.out or Path("results") / base.name)
+    outcome = sweep.run_sweep(base, grid, out, workers=args.workers, address=args.address,
+                              checkpoint=args.checkpoint, progress=not args.no_progress)
+    print(f"{base.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
+          f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
+    from experiments.report import build_report, to_markdown
+
+    rep = build_report([out])
+    c6 = next(c for c in rep["claims"] if c["claim"] == 6)
+    print(to_markdown({"agents": {}, "claims": [c6], "definitions": {}}).split("\n", 4)[-1])
+    if outcome.failed:
+        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:")
+        for name, err in sorted(outcome.failed.items()):
+            print(f"  {name}: {err}")
+        return 1
+    return 0
