@@ -31,7 +31,7 @@ from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolution
 from horde.velocity import VELOCITY_MAX
 
 from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
-from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from
+from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from, sync_rewards
 from .waterworld.params import GameParams
 from .waterworld.render import BoardView, draw_board
 
@@ -158,11 +158,12 @@ class WaterWorldHordeEnv(ParallelEnv):
     Truncation      every agent at ``max_cycles`` steps (default 150,000, the paper's
                     run length; None: never).
     Info            arbiter: ``captured_good``, ``captured_bad``, ``board_reset``,
-                    ``transition``, ``player_before_reset`` (as the Gymnasium env), and
-                    ``learner_actions`` (``int64[L]``). learner: a read-only
+                    ``transition``, ``player_before_reset``, ``kind_rewards`` (as the
+                    Gymnasium env), and ``learner_actions`` (``int64[L]``). learner: a read-only
                     :class:`LearnerInfo` (``next_cell``: the learner's s', its
                     observation of the post-move body; ``transition``, ``board_reset``).
-                    Reset: one key per agent (arbiter ``{}``).
+                    Reset: one key per agent (arbiter ``{}``; ``{"kind_rewards": ...}``
+                    when ``swap_rewards_at`` is set: moving rewards, counted in cycles).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window); the
                     board, the grid of any map (``render_grid=N``) and an optional
                     arrow (``render_arrow=(dx, dy)``, e.g. a policy's Q_tot direction).
@@ -185,10 +186,11 @@ class WaterWorldHordeEnv(ParallelEnv):
                  num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
                  params: GameParams | None = None, *, maps: str | None = None,
-                 velocity_max: float = VELOCITY_MAX) -> None:
+                 velocity_max: float = VELOCITY_MAX, swap_rewards_at: int | None = None) -> None:
         self.params = params = game_params_from(
             params, width=width, height=height, num_creeps=num_creeps, fps=fps,
-            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
+            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop,
+            swap_rewards_at=swap_rewards_at)
         self.ending = Ending.parse(ending)
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -206,6 +208,7 @@ class WaterWorldHordeEnv(ParallelEnv):
 
         # Fixed arrays for the compiled step.
         self._kp = params.kernel_params()
+        self._kind_rewards = sync_rewards(params, self._kp, 0)
         self._continuing = self.ending is Ending.CONTINUING
         self._player = np.zeros(4, dtype=np.float64)
         self._creeps = np.zeros((params.num_creeps, 7), dtype=np.float64)
@@ -350,6 +353,7 @@ class WaterWorldHordeEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None or self._rng is None:
             self._rng, self._seed = seeding.np_random(seed)
+        self._kind_rewards = sync_rewards(self.params, self._kp, 0)
         deal_board(self._kp, self._player, self._creeps, self._rng)
         write_observation(self._player, self._creeps, self._obs)
         self._observe(self._player, self._st, self._kt, self._nst)
@@ -375,7 +379,8 @@ class WaterWorldHordeEnv(ParallelEnv):
         observations = self._obs_dict.copy()
         observations[ARBITER] = self._obs.copy()
         infos = self._info_dict.copy()
-        infos[ARBITER] = {}
+        infos[ARBITER] = {} if self.params.swap_rewards_at is None else {
+            "kind_rewards": self._kind_rewards}
         if self.render_mode == "human":
             self.render()
         return observations, infos
@@ -404,6 +409,8 @@ class WaterWorldHordeEnv(ParallelEnv):
         self._observe(body_t, self._st_t, self._kt_t, self._nst_t)
         self._observe(self._player, self._st, self._kt, self._nst)
         self._cycles += 1
+        if self.params.swap_rewards_at is not None:
+            self._kind_rewards = sync_rewards(self.params, self._kp, self._cycles)
         transition = status != DEAD_BOARD
         over = status != PLAY_ON
         board_reset = over and self._continuing
@@ -449,7 +456,8 @@ class WaterWorldHordeEnv(ParallelEnv):
         infos[ARBITER] = {"captured_good": int(self._info[2]), "captured_bad": int(self._info[3]),
                           "board_reset": board_reset, "transition": transition,
                           "player_before_reset": body_t.copy(),
-                          "learner_actions": self.learner_actions}
+                          "learner_actions": self.learner_actions,
+                          "kind_rewards": self._kind_rewards}
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terminations, truncations, infos

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from horde._jit import source_salt
-from horde.agents import AgentConfig, NeoRLAgent
+from horde.agents import AgentConfig, NeoRLAgent, initial_priorities
 from horde.arbiter import act as arbiter_act
 from horde.arbiter import eois_from_observation
 from horde.learners import NUM_THRUSTS, learn_learners
@@ -86,7 +86,8 @@ class HordePolicy:
 
     Per step: ``actions = policy.act(observations)``, then after ``env.step``:
     ``policy.learn(observations, rewards, infos)``; after ``env.reset``:
-    ``policy.reset(observations, infos)``. Learners read their s' from their
+    ``policy.reset(observations, infos)``. The priorities (``config.priorities``) learn
+    from the arbiter's reward and info, as ``NeoRLAgent.learn`` does. Learners read their s' from their
     observation, or from their info's ``next_cell`` on the steps whose arbiter info
     reports a board reset or no transition (only then do they differ; a dead board
     teaches nothing). ``agent`` is the underlying :class:`NeoRLAgent` (tables, views,
@@ -115,8 +116,9 @@ class HordePolicy:
         self.agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                                 terminate=config.terminate, scale=config.scale,
                                 epsilon=config.epsilon, extent=p.extent, seed=seed, rng=rng,
-                                eoi_weights=(p.reward_good, p.reward_bad),
-                                velocity_max=config.velocity_max, num_eois=p.num_creeps)
+                                eoi_weights=initial_priorities(config, p),
+                                velocity_max=config.velocity_max, num_eois=p.num_creeps,
+                                priorities=config.priorities, priority_rate=config.priority_rate)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
@@ -135,7 +137,6 @@ class HordePolicy:
             lambda d, _n=self.learner_names[0]: (d[_n],))
         self._next_cell = itemgetter("next_cell")
         self._transition = itemgetter("transition")
-        self._w_good, self._w_bad = float(p.reward_good), float(p.reward_bad)
         self._eois = np.zeros((p.num_creeps, 3), dtype=np.float64)
         # The learners' answers change a few at a time: a kept dict, updated where they did.
         self._learner_actions = np.full(num, -1, dtype=np.int64)
@@ -154,13 +155,15 @@ class HordePolicy:
         """Start an episode from the reset observations (the tables are kept)."""
         self._s = self._cells(observations)
         self._a = None
+        if infos is not None and ARBITER in infos:
+            self.agent.begin(infos[ARBITER])  # an oracle reads what the game pays
 
     def act(self, observations) -> dict:
         """The actions dict: the arbiter's thrust for ``arbiter_0``, every learner's own."""
         if self._s is None:
             self.reset(observations)
         a = self.agent
-        action, n = horde_act(observations[ARBITER], self._w_good, self._w_bad, self._eois,
+        action, n = horde_act(observations[ARBITER], a.w[0], a.w[1], self._eois,
                               a.q, a.mi, a.mf, a.scales, a.config.epsilon, a.rng, a._st, a._kt,
                               a._nst, a._es, a._ek, self._qtot, self._base, self._num_cells,
                               self._cell, self._s, self._learner_actions, self._changed)
@@ -184,6 +187,8 @@ class HordePolicy:
             raise RuntimeError("learn() before act(): the body's thrust is unknown")
         s_next = self._cells(observations)
         body = infos[ARBITER]
+        # The priorities first, on every step (the agent's kernel: LMS or the oracle's info).
+        self.agent._learn_priorities(body, rewards[ARBITER])
         learnt = True
         if body["board_reset"] or not body["transition"]:
             # Only on these steps does a learner's s' (its info) differ from its observation.

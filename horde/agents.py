@@ -522,13 +522,8 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
     if not isinstance(config, AgentConfig):
         raise ValueError(f"config must be an AgentConfig, got {type(config).__name__}")
     params = _board_params(extent)
-    if eoi_weights is None and config.priorities == "learned":
-        eoi_weights = (0.0, 0.0)
-    elif eoi_weights is None:
-        rg, rb = (params.reward_good, params.reward_bad) if params is not None else (1.0, -1.0)
-        swapped0 = (config.priorities == "oracle" and params is not None
-                    and getattr(params, "swapped", lambda steps: False)(0))
-        eoi_weights = (rb, rg) if swapped0 else (rg, rb)
+    if eoi_weights is None:
+        eoi_weights = initial_priorities(config, params)
     if num_eois is None:
         num_eois = params.num_creeps if params is not None else 8
     if config.is_brownian:
@@ -538,6 +533,20 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       extent=_board_extent(extent), seed=seed, eoi_weights=eoi_weights,
                       velocity_max=config.velocity_max, num_eois=num_eois,
                       priorities=config.priorities, priority_rate=config.priority_rate)
+
+
+def initial_priorities(config: AgentConfig, params=None) -> tuple[float, float]:
+    """The priorities (w_GOOD, w_BAD) an agent starts with on a game (a GameParams or None).
+
+    static: the rewards at the start; oracle: the rewards the game pays on its first step
+    (swapped if ``swap_rewards_at`` is 0); learned: (0, 0).
+    """
+    if config.priorities == "learned":
+        return 0.0, 0.0
+    rg, rb = (float(params.reward_good), float(params.reward_bad)) if params is not None else (1.0, -1.0)
+    swapped0 = config.priorities == "oracle" and params is not None and \
+        getattr(params, "swapped", lambda steps: False)(0)
+    return (rb, rg) if swapped0 else (rg, rb)
 
 
 def _board_params(board):

@@ -12,7 +12,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .core import DEAD_BOARD, PLAY_ON, deal_board, env_step, write_observation
+from .core import (BAD, DEAD_BOARD, GOOD, PLAY_ON, deal_board, env_step, kind_reward, set_swapped,
+                   write_observation)
 from .params import GameParams
 from .render import BoardView, draw_board
 from .state import WaterWorldState
@@ -46,6 +47,13 @@ def game_params_from(params: GameParams | None, **game_kwargs) -> GameParams:
     return params
 
 
+def sync_rewards(params: GameParams, kp: np.ndarray, steps: int) -> tuple[float, float]:
+    """Moving rewards in an env: set ``kp``'s paying kind for the step after ``steps`` steps since
+    the reset; return the (GOOD, BAD) rewards the game now pays (the info's ``kind_rewards``)."""
+    set_swapped(kp, params.swapped(steps))
+    return float(kind_reward(kp, GOOD)), float(kind_reward(kp, BAD))
+
+
 def check_render_mode(render_mode, modes) -> None:
     if render_mode is not None and render_mode not in modes:
         raise ValueError(f"render_mode must be one of {modes} or None, got {render_mode!r}")
@@ -64,6 +72,9 @@ class WaterWorldEnv(gym.Env):
                     W / 4 pixels / s); ``Discrete(5)`` with ``noop=True`` (4 NOOP).
     Reward          +1 per GOOD creep, -1 per BAD creep captured this step, +5
                     when no GOOD creep is left (defaults; see ``GameParams``).
+    Moving rewards  ``swap_rewards_at=S`` (GameParams): from the S-th step since the reset
+                    on, GOOD and BAD swap roles (payments, win, dead board); the
+                    observed kinds stay.
     Termination     never (``ending="continuing"``, the paper: the board is dealt
                     anew); ``ending="episodic"``: when no GOOD creep is left (PLE).
     Truncation      none by itself; use ``max_episode_steps`` with ``gymnasium.make``.
@@ -71,7 +82,10 @@ class WaterWorldEnv(gym.Env):
                     (the board was dealt anew after this step), ``transition``
                     (the body moved: False only on a board dealt without GOOD
                     creeps), ``player_before_reset`` (float64[4], the post-move
-                    x, y, vx, vy: the learners' s' when the board was reset).
+                    x, y, vx, vy: the learners' s' when the board was reset),
+                    ``kind_rewards`` ((reward of a GOOD creep, of a BAD one) from the
+                    next step on: what an oracle is told; in the reset info too when
+                    ``swap_rewards_at`` is set).
     Render modes    ``rgb_array`` (uint8[H, W, 3]), ``human`` (matplotlib window);
                     ``grid=N`` overlays an N x N place-cell map.
     ==============  ==============================================================
@@ -85,10 +99,11 @@ class WaterWorldEnv(gym.Env):
                  num_creeps: int = 8, fps: int = 50, reward_good: float = 1.0,
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
                  ending: str | Ending = Ending.CONTINUING, grid: int | None = None,
-                 params: GameParams | None = None) -> None:
+                 params: GameParams | None = None, swap_rewards_at: int | None = None) -> None:
         self.params = params = game_params_from(
             params, width=width, height=height, num_creeps=num_creeps, fps=fps,
-            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop)
+            reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop,
+            swap_rewards_at=swap_rewards_at)
         self.ending = Ending.parse(ending)
         check_render_mode(render_mode, self.metadata["render_modes"])
         if grid is not None and (isinstance(grid, bool) or not isinstance(grid, (int, np.integer))
@@ -99,6 +114,7 @@ class WaterWorldEnv(gym.Env):
         self.grid = grid
         self.metadata = dict(self.metadata, render_fps=params.fps)
         self._kp = params.kernel_params()
+        self._kind_rewards = sync_rewards(params, self._kp, 0)
         self._continuing = self.ending is Ending.CONTINUING
         self.action_space = spaces.Discrete(params.num_actions)
         self.observation_space = self._build_observation_space(params)
@@ -123,12 +139,14 @@ class WaterWorldEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self.state = WaterWorldState.empty(self.params)
+        self._kind_rewards = sync_rewards(self.params, self._kp, 0)
         deal_board(self._kp, self.state.player, self.state.creeps, self.np_random)
         self._over = False
         write_observation(self.state.player, self.state.creeps, self._obs)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), {}
+        info = {} if self.params.swap_rewards_at is None else {"kind_rewards": self._kind_rewards}
+        return self._obs.copy(), info
 
     def step(self, action):
         if self._over:
@@ -141,6 +159,8 @@ class WaterWorldEnv(gym.Env):
                                   self.np_random, self._continuing, self._obs, self._info)
         g, b = int(self._info[2]), int(self._info[3])
         state.steps += 1
+        if self.params.swap_rewards_at is not None:
+            self._kind_rewards = sync_rewards(self.params, self._kp, state.steps)
         state.good += g
         state.bad += b
         reset = status != PLAY_ON
@@ -150,7 +170,8 @@ class WaterWorldEnv(gym.Env):
         self._over = terminated
         info = {"captured_good": g, "captured_bad": b, "board_reset": reset and self._continuing,
                 "transition": status != DEAD_BOARD,
-                "player_before_reset": self._info[_BODY_AFTER]}
+                "player_before_reset": self._info[_BODY_AFTER],
+                "kind_rewards": self._kind_rewards}
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), float(reward), terminated, False, info
@@ -179,4 +200,5 @@ class WaterWorldEnv(gym.Env):
         self.state.player = np.ascontiguousarray(self.state.player, dtype=np.float64)
         self.state.creeps = np.ascontiguousarray(self.state.creeps, dtype=np.float64)
         self._over = False
+        self._kind_rewards = sync_rewards(self.params, self._kp, self.state.steps)
         write_observation(self.state.player, self.state.creeps, self._obs)
