@@ -29,6 +29,8 @@ from experiments import store
 
 RECOVERY_WINDOW = 5_000
 RECOVERY_FRACTION = 0.9
+CI_STEP = 10
+"""Resolution (steps) of the window starts that recovery's bootstrap draws test."""
 CONTROL = "control"
 NEVER = math.inf
 
@@ -65,7 +67,10 @@ def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int 
     """(recovery, low, high): recovery of the run-averaged curves and its paired bootstrap 95% CI.
 
     swapped, control: reward[R, T] of the same R runs (run i of both has the same seed),
-    resampled together (pairs kept). ``inf`` bounds mean "never" in that share of draws.
+    resampled together (pairs kept). The estimate is exact to the step; the bootstrap
+    draws test windows starting every ``CI_STEP`` steps (so a bound is the first such start
+    at or after the exact value: the CI is at 10-step resolution, which keeps a report of
+    a full experiment to seconds). ``inf`` bounds mean "never" in that share of draws.
     """
     from experiments.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
 
@@ -75,20 +80,29 @@ def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int 
     c = np.asarray(control)
     if s.shape != c.shape or s.ndim != 2:
         raise ValueError(f"swapped and control must be reward[runs, steps] of one shape, got {s.shape}, {c.shape}")
-    # Only the steps from the swap on enter the measure.
-    s_after = s[:, swap:].astype(np.float32)
-    c_after = c[:, swap:].astype(np.float32)
     r = s.shape[0]
-    est = recovery(s_after.mean(axis=0, dtype=np.float64), c_after.mean(axis=0, dtype=np.float64), 0,
-                   window, fraction)
+    est = recovery(s.mean(axis=0, dtype=np.float64), c.mean(axis=0, dtype=np.float64), swap, window, fraction)
     if r < 2:
         return est, math.nan, math.nan
+    k = CI_STEP
+    wb = -(-window // k)  # the window in blocks (rounded up)
+    nb = (s.shape[1] - swap) // k
+    bs = s[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
+    bc = c[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
+    n = nb - wb + 1  # window starts that fit
+    if n <= 0:
+        return est, NEVER, NEVER
+    # per run, the sum over each window: a draw's window sums are their weighted mean
+    cs = np.concatenate([np.zeros((r, 1)), np.cumsum(bs, axis=1)], axis=1)
+    cc = np.concatenate([np.zeros((r, 1)), np.cumsum(bc, axis=1)], axis=1)
+    ws = cs[:, wb:wb + n] - cs[:, :n]
+    wc = fraction * (cc[:, wb:wb + n] - cc[:, :n])
     rng = np.random.Generator(np.random.PCG64(seed))
     vals = np.empty(draws)
-    for k in range(draws):
-        wts = np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float32) / r
-        vals[k] = recovery((wts @ s_after).astype(np.float64), (wts @ c_after).astype(np.float64), 0,
-                           window, fraction)
+    for d in range(draws):
+        wts = np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float64)
+        hit = np.flatnonzero(wts @ ws >= wts @ wc)
+        vals[d] = hit[0] * k if hit.size else NEVER
     lo, hi = np.quantile(vals, [0.025, 0.975], method="inverted_cdf")
     return est, float(lo), float(hi)
 

@@ -1,4 +1,4 @@
-"""The claims report: the paper's five claims checked against saved results.
+"""The claims report: the paper's claims checked against saved results.
 
 The idea: every claim is broken into stated, testable comparisons between
 agents' per-run statistics, each with a 95% interval, and a verdict follows
@@ -19,6 +19,11 @@ mean and 95% t-interval over runs):
 - ``t50_steps``: steps until the run-averaged reward per step (blocks of T/150
   steps, moving average of 5 blocks) first reaches half its own final level
   (``last10_per_step``); interval by bootstrap over runs.
+
+Claim 6 (moving rewards, docs/moving-rewards.md) reads a moving-rewards sweep
+(``horde run moving-rewards``): its agents appear as ``<agent> (<priorities>)`` and
+``<agent> (<priorities>, control)``, and recovery after the swap is measured by
+experiments.moving_rewards.
 """
 from __future__ import annotations
 
@@ -59,6 +64,8 @@ class AgentData:
     name: str
     reward: np.ndarray
     source: str
+    swap_rewards_at: int | None = None
+    """The step the rewards swapped at in these runs (moving rewards), None: never."""
 
     @property
     def runs(self) -> int:
@@ -99,16 +106,22 @@ def find_results(paths: Iterable[str | Path]) -> tuple[list[Path], dict[str, str
     points) and a folder of run files without a manifest.
     Hidden folders are not searched.
     """
+    from experiments.moving_rewards import is_moving_sweep
+
     dirs: list[Path] = []
     skipped: dict[str, str] = {}
     paths = list(paths)
+    moving = False
     for p in map(Path, paths):
         if not p.is_dir():
             raise ValueError(f"{p}: no such results directory")
         for root, subdirs, _ in os.walk(p):
             d = Path(root)
             subdirs.sort()
-            if (d / store.MANIFEST).is_file():
+            if is_moving_sweep(d):  # read by load_results as claim 6's agents
+                moving = True
+                subdirs.clear()
+            elif (d / store.MANIFEST).is_file():
                 dirs.append(d)
                 subdirs.clear()
             elif d != p and (d / "sweep.json").is_file():
@@ -118,7 +131,7 @@ def find_results(paths: Iterable[str | Path]) -> tuple[list[Path], dict[str, str
                 subdirs[:] = [s for s in subdirs if not s.startswith(".")]
                 if d != p and store.list_runs(d.parent, d.name):
                     skipped[str(d.parent)] = f"run files but no {store.MANIFEST}"
-    if not dirs:
+    if not dirs and not moving:
         raise ValueError(f"no results directory (with {store.MANIFEST}) under {', '.join(map(str, paths))}")
     return dirs, skipped
 
@@ -135,10 +148,12 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
     naming both with their runs and steps: the report would silently mix
     experiments otherwise.  Name the directories to report instead.
     """
+    from experiments.moving_rewards import find_moving, load_moving, is_moving_sweep
+
     paths = list(paths)
     for p in map(Path, paths):
         # A sweep's points share agent names: merging them would report the first point as "the" result.
-        if (p / "sweep.json").is_file() and not (p / store.MANIFEST).is_file():
+        if (p / "sweep.json").is_file() and not (p / store.MANIFEST).is_file() and not is_moving_sweep(p):
             raise ValueError(f"{p} is a sweep (sweep.json), one experiment per grid point: use "
                              f"`horde sweep-report {p}`, or `horde report {p}/<point>` for one point")
     data: dict[str, AgentData] = {}
@@ -151,6 +166,13 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
                 clashes.setdefault(agent, [data[agent]]).append(a)
             else:
                 data[agent] = a
+    for d in find_moving(paths):  # moving-rewards sweeps: agents labelled by priorities, control
+        for label, reward, source, swap in load_moving(d):
+            a = AgentData(label, reward, source, swap)
+            if label in data:
+                clashes.setdefault(label, [data[label]]).append(a)
+            else:
+                data[label] = a
     if clashes:
         which = "; ".join(f"{name} in " + " and ".join(f"{a.source} ({a.runs} runs x {a.steps:,} steps)"
                                                         for a in found)
@@ -366,8 +388,121 @@ def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
     return _claim(5, statement, criterion, tests, verdict=tests[0]["verdict"])
 
 
-CLAIMS = (claim1, claim2, claim3, claim4, claim5)
-CLAIM_AGENTS = {1: ("brownian", *SINGLE), 2: SINGLE, 3: ("N70", "N10"), 4: (MULTI, *LAYERS), 5: (MULTI, "N7")}
+CLAIM6_FACTOR = 10  # "no retraining": recovery within 1/10 of the time of what cannot re-prioritise
+RECOVERY_GOAL = 2_000  # the issue's goal for learned priorities (docs/moving-rewards.md)
+RECOVERY_DRAWS = 1000
+BASELINES = ("mono", "dqn", "ppo")
+"""Learners that see only the reward (another issue): added to the moving-rewards preset's agents,
+they appear as ``mono (static)`` etc. and claim 6 compares learned priorities with them."""
+
+
+def recovery_stats(data: dict[str, AgentData], agent: str, priorities: str) -> dict[str, Any] | None:
+    """Recovery (paired bootstrap CI) and reward per step after the swap of one agent and mode."""
+    from experiments.moving_rewards import RECOVERY_WINDOW, agent_label, recovery_ci
+
+    sw, ctl = data.get(agent_label(agent, priorities, False)), data.get(agent_label(agent, priorities, True))
+    if sw is None or ctl is None or sw.swap_rewards_at is None or sw.reward.shape != ctl.reward.shape:
+        return None
+    s = sw.swap_rewards_at
+    rec = recovery_ci(sw.reward, ctl.reward, s, draws=RECOVERY_DRAWS)
+    first = min(s + RECOVERY_WINDOW, sw.steps)
+    return {"recovery": rec, "swap": s,
+            "after": mean_ci(sw.reward[:, s:].mean(axis=1, dtype=np.float64)),
+            "after_control": mean_ci(ctl.reward[:, s:].mean(axis=1, dtype=np.float64)),
+            "first_window": mean_ci(sw.reward[:, s:first].mean(axis=1, dtype=np.float64)),
+            "first_window_control": mean_ci(ctl.reward[:, s:first].mean(axis=1, dtype=np.float64))}
+
+
+def _at_most_verdict(lo: float, hi: float, bound: float) -> str:
+    """Recovery <= bound: holds if the CI lies at or below it, does not hold if above it."""
+    if not (math.isfinite(lo) or lo == math.inf) or math.isnan(hi):
+        return INCONCLUSIVE
+    return HOLDS if hi <= bound else NOT_HOLDS if lo > bound else INCONCLUSIVE
+
+
+def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
+    from experiments.moving_rewards import RECOVERY_FRACTION, RECOVERY_WINDOW, agent_label, pairs
+
+    statement = "Changing priorities during an agent's lifetime does not require retraining."
+    criterion = (f"rewards swapped mid-run (moving-rewards); recovery = first t >= 0 at which the run-averaged "
+                 f"reward over [swap + t, swap + t + {RECOVERY_WINDOW:,}) reaches {RECOVERY_FRACTION:.0%} of "
+                 f"the control's (same seeds, no swap), 'never' if no window fits, paired bootstrap 95% CI; "
+                 f"for every map set: (a) told the new priorities (oracle), the unretrained learners recover "
+                 f"within {RECOVERY_GOAL:,} steps; (b) learned priorities recover in <= 1/{CLAIM6_FACTOR} of "
+                 f"the time the same agent with static priorities needs (or that one never recovers); "
+                 f"(c) against a learner that cannot separate prediction from reward (the monolithic "
+                 f"learner; deep-RL baselines): <= 1/{CLAIM6_FACTOR} of its recovery, pending until those "
+                 f"baselines are run")
+    found = pairs(data)
+    agents = list(dict.fromkeys(a for a, _, _ in found if a not in BASELINES))
+    if not agents:
+        return _claim(6, statement, criterion, [], missing=["a moving-rewards experiment (horde run "
+                                                            "moving-rewards)"])
+    tests, info = [], []
+    for a in agents:
+        st = {p: recovery_stats(data, a, p) for p in ("static", "oracle", "learned")}
+        o, lr, sc = st["oracle"], st["learned"], st["static"]
+        if o is not None:
+            _, lo, hi = o["recovery"]
+            tests.append({"test": f"recovery of {a} (oracle) <= {RECOVERY_GOAL:,} steps",
+                          "key": f"recovery (oracle) <= {RECOVERY_GOAL}", "estimate": o["recovery"][0],
+                          "ci95": [lo, hi], "verdict": _at_most_verdict(lo, hi, RECOVERY_GOAL)})
+        if lr is not None and sc is not None:
+            ls, llo, lhi = lr["recovery"]
+            ss, slo, shi = sc["recovery"]
+            if ss == math.inf:
+                v = HOLDS if math.isfinite(lhi) else INCONCLUSIVE
+            else:
+                v = HOLDS if lhi <= slo / CLAIM6_FACTOR else NOT_HOLDS if llo > shi / CLAIM6_FACTOR \
+                    else INCONCLUSIVE
+            tests.append({"test": f"recovery of {a} (learned) <= 1/{CLAIM6_FACTOR} of {a} (static) "
+                                  f"({'never' if ss == math.inf else f'{ss:,.0f}'})",
+                          "key": f"recovery (learned) <= 1/{CLAIM6_FACTOR} recovery (static)",
+                          "estimate": ls, "ci95": [llo, lhi], "verdict": v})
+        for p, r in st.items():
+            if r is None:
+                continue
+            info.append({"test": f"(for information) {a} ({p}): recovery (steps)", "estimate": r["recovery"][0],
+                         "ci95": list(r["recovery"][1:]), "verdict": "n/a"})
+            first = min(RECOVERY_WINDOW, data[agent_label(a, p, False)].steps - r["swap"])
+            for key, what in (("first_window", f"first {first:,} steps after the swap"),
+                              ("after", "all steps after the swap")):
+                info.append({"test": f"(for information) {a} ({p}): reward per step, {what} (control: "
+                                     f"{r[key + '_control'][0]:.3g})",
+                             "estimate": r[key][0], "ci95": list(r[key][1:]), "verdict": "n/a"})
+        if lr is not None:
+            _, llo, lhi = lr["recovery"]
+            info.append({"test": f"(goal, not the claim) {a} (learned) recovers within {RECOVERY_GOAL:,} steps: "
+                                 f"{_at_most_verdict(llo, lhi, RECOVERY_GOAL)}",
+                         "estimate": lr["recovery"][0], "ci95": [llo, lhi], "verdict": "n/a"})
+    baselines = [b for b in BASELINES if any(x == b for x, _, _ in found)]
+    for b in baselines:
+        rb = recovery_stats(data, b, next(p for x, p, _ in found if x == b))
+        for a in agents:
+            lr = recovery_stats(data, a, "learned")
+            if rb is None or lr is None:
+                continue
+            ls, llo, lhi = lr["recovery"]
+            bs, blo, bhi = rb["recovery"]
+            v = (HOLDS if math.isfinite(lhi) else INCONCLUSIVE) if bs == math.inf else \
+                HOLDS if lhi <= blo / CLAIM6_FACTOR else NOT_HOLDS if llo > bhi / CLAIM6_FACTOR else INCONCLUSIVE
+            tests.append({"test": f"recovery of {a} (learned) <= 1/{CLAIM6_FACTOR} of {b} "
+                                  f"({'never' if bs == math.inf else f'{bs:,.0f}'})",
+                          "key": f"recovery (learned) <= 1/{CLAIM6_FACTOR} recovery ({b})",
+                          "estimate": ls, "ci95": [llo, lhi], "verdict": v})
+    if not baselines:
+        info.append({"test": f"recovery (learned) <= 1/{CLAIM6_FACTOR} of the monolithic learner's: pending "
+                             f"(no {'/'.join(BASELINES)} runs in the experiment; their issue adds them)",
+                     "estimate": math.nan, "ci95": [math.nan, math.nan], "verdict": "n/a"})
+    verdict = combine(t["verdict"] for t in tests)
+    if not baselines and verdict == HOLDS:
+        verdict = f"{HOLDS} (partial: against static priorities; the comparison with mono is pending)"
+    return _claim(6, statement, criterion, tests + info, verdict=verdict)
+
+
+CLAIMS = (claim1, claim2, claim3, claim4, claim5, claim6)
+CLAIM_AGENTS = {1: ("brownian", *SINGLE), 2: SINGLE, 3: ("N70", "N10"), 4: (MULTI, *LAYERS), 5: (MULTI, "N7"),
+                6: ()}
 """The agents each claim is about (claim 1 falls back to every neoRL agent present)."""
 PAPER_RUNS, PAPER_STEPS = 100, 150_000
 """The size of the paper's experiments: its claims are about 100 runs of 150,000 steps."""
@@ -380,6 +515,10 @@ def run_size(claim: dict[str, Any], data: dict[str, AgentData]) -> dict[str, Any
     steps is not the paper's claim checked at the paper's size: ``size`` says so.
     """
     names = [n for n in CLAIM_AGENTS[claim["claim"]] if n in data]
+    if claim["claim"] == 6:  # the moving-rewards experiment's agents
+        from experiments.moving_rewards import parse_label
+
+        names = [n for n in data if parse_label(n)]
     if claim["claim"] == 1 and not any(n in SINGLE for n in names):
         names += [n for n in data if n not in names]
     sizes = {n: [data[n].runs, data[n].steps] for n in names}
@@ -401,11 +540,16 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
     ``paths``), and ``skipped``, the directories left out with the reason.
     Each claim carries the size of the runs behind it (:func:`run_size`).
     """
+    from experiments.moving_rewards import find_moving
+
+    paths = list(paths)
     dirs, skipped = find_results(paths)
     data = load_results(paths)
     return {"agents": {n: agent_stats(a) for n, a in data.items()},
             "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
-            "sources": {"read": [str(d) for d in dirs], "skipped": skipped},
+            "sources": {"read": [str(d) for d in dirs] + [f"{d} (moving-rewards sweep)"
+                                                           for d in find_moving(paths)],
+                        "skipped": skipped},
             "definitions": {
                 "total": "reward accumulated over a run; mean and 95% t-interval over runs",
                 "early_per_step": f"mean reward per step over the first {EARLY_FRACTION:.0%} of steps",
@@ -436,6 +580,8 @@ def to_json(report: dict[str, Any]) -> str:
 
 def _num(x: float, digits: int = 1) -> str:
     """``digits`` decimals; per-step quantities (digits >= 4) get 3 significant digits instead."""
+    if x == math.inf:
+        return "never"  # a recovery that no window reaches
     if x is None or not math.isfinite(x):
         return "n/a"
     return f"{x:.3g}" if digits >= 4 else f"{x:.{digits}f}"
@@ -468,7 +614,8 @@ def to_markdown(report: dict[str, Any]) -> str:
         if c["tests"]:
             lines += ["| test | estimate | 95% CI | verdict |", "|---|---:|---|---|"]
             for t in c["tests"]:
-                digits = 4 if "per step" in t["test"] else 2 if "/" in t["test"] else 1
+                digits = (0 if "recover" in t["test"] else 4 if "per step" in t["test"] else
+                          2 if "/" in t["test"] else 1)
                 lines.append(f"| {t['test']} | {_num(t['estimate'], digits)} | {_ci(t['ci95'], digits)} | "
                              f"{t['verdict']} |")
             lines.append("")
@@ -493,13 +640,13 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "report", help="check the paper's five claims against saved results",
-        description="Read saved runs (never re-runs anything) and report, for each of the paper's five "
-                    "claims, the measured numbers with 95% confidence intervals and a verdict: holds / does "
+        "report", help="check the paper's claims (five from its experiments, 6: moving rewards) against saved results",
+        description="Read saved runs (never re-runs anything) and report, for each of the paper's claims "
+                    "(1-5: its experiments; 6: moving rewards, from `horde run moving-rewards`), the measured numbers with 95% confidence intervals and a verdict: holds / does "
                     "not hold / inconclusive. Claims whose agents are missing are inconclusive.",
         epilog="OUT may be one results directory (with manifest.json) or a directory holding several "
                "at any depth (e.g. the output of `horde reproduce`); sweeps and run folders without a "
-               "manifest are skipped and named. Two directories holding the same agent are refused: "
+               "manifest are skipped and named (a moving-rewards sweep is read, for claim 6). Two directories holding the same agent are refused: "
                "name the ones to report. Verdict rule: a comparison A > B holds if the 95% "
                "CI of A - B lies above 0, does not hold if it lies below 0, else is inconclusive; a claim "
                "holds if all its tests hold and does not hold if any does not. Each verdict states the "
