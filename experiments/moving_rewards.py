@@ -198,6 +198,10 @@ def cmd_run(args) -> int:
           f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
     from experiments.report import build_report, to_markdown
 
+    from experiments.report import load_results
+
+    fig = figure(load_results([out]), out / f"{FIGURE_STEM}.png")
+    print(f"figure: {fig}")
     rep = build_report([out])
     c6 = next(c for c in rep["claims"] if c["claim"] == 6)
     print(to_markdown({"agents": {}, "claims": [c6], "definitions": {}}).split("\n", 4)[-1])
@@ -207,3 +211,63 @@ def cmd_run(args) -> int:
             print(f"  {name}: {err}")
         return 1
     return 0
+
+
+# --------------------------------------------------------------------------- the figure
+FIGURE_STEM = "moving-rewards"
+MODES = ("static", "oracle", "learned")
+
+
+def _binned(reward: np.ndarray, start: int, stop: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin)."""
+    stop = start + (stop - start) // width * width
+    curve = reward[:, start:stop].mean(axis=0, dtype=np.float64).reshape(-1, width).mean(axis=1)
+    return np.arange(curve.size) * width + width / 2, curve
+
+
+def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: int = 30_000,
+           zoom: tuple[int, int] = (2_000, 6_000), width: int = 1_000, zoom_width: int = 250) -> Path:
+    """Reward per step around the swap, per agent: swapped runs of each priorities mode and controls.
+
+    data: the report's agents (experiments.report.load_results of a moving-rewards sweep).
+    Top row: ``before`` steps before to ``after`` after the swap, bins of ``width`` steps;
+    bottom row: the zoom (steps before, after) in bins of ``zoom_width``.
+    """
+    from experiments.plots import _pyplot
+
+    plt = _pyplot()
+    agents = list(dict.fromkeys(a for a, _, _ in pairs(data)))
+    fig, axes = plt.subplots(2, len(agents), figsize=(4.2 * len(agents), 6.4), squeeze=False)
+    colours = {"static": "tab:red", "oracle": "tab:green", "learned": "tab:blue"}
+    for j, a in enumerate(agents):
+        for row, (b, f, w) in enumerate(((before, after, width), (zoom[0], zoom[1], zoom_width))):
+            ax = axes[row, j]
+            for mode in MODES:
+                sw, ctl = data.get(agent_label(a, mode, False)), data.get(agent_label(a, mode, True))
+                if sw is None or sw.swap_rewards_at is None:
+                    continue
+                s = sw.swap_rewards_at
+                lo, hi = max(0, s - b), min(sw.steps, s + f)
+                x, y = _binned(sw.reward, lo, hi, w)
+                ax.plot(x + lo - s, y * 1000, color=colours[mode], label=f"{mode}, swapped")
+                if ctl is not None and mode != "oracle":  # oracle's control is static's (same runs)
+                    x, y = _binned(ctl.reward, lo, hi, w)
+                    ax.plot(x + lo - s, y * 1000, color=colours[mode], ls=":", lw=1.2,
+                            label=f"{mode}, control (no swap)")
+            ax.axvline(0, color="k", lw=0.8)
+            ax.axhline(0, color="grey", lw=0.5)
+            ax.set_title(a if row == 0 else f"{a}, zoom", fontsize=10)
+            ax.set_xlabel(f"steps from the swap (bins of {w:,})")
+            if j == 0:
+                ax.set_ylabel("reward per 1,000 steps")
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    runs = next(iter(data.values())).runs if data else 0
+    fig.legend(h, lab, loc="lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs each)",
+                 fontsize=11)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -436,8 +436,7 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
     found = pairs(data)
     agents = list(dict.fromkeys(a for a, _, _ in found if a not in BASELINES))
     if not agents:
-        return _claim(6, statement, criterion, [], missing=["a moving-rewards experiment (horde run "
-                                                            "moving-rewards)"])
+        return _claim(6, statement, criterion, [], missing=["the moving-rewards sweep, `horde run moving-rewards`"])
     tests, info = [], []
     for a in agents:
         st = {p: recovery_stats(data, a, p) for p in ("static", "oracle", "learned")}

@@ -99,7 +99,7 @@ def test_reproduce_small(ray_session, tmp_path, capsys):
         assert (tmp_path / exp / "figures" / "accumulated.png").stat().st_size > 0
     doc = json.loads((tmp_path / "report.json").read_text())
     assert set(doc["agents"]) == {"brownian", "N10", "N30", "N50", "N70", "N90", "N3", "N7", "N23", "N3+N7+N23"}
-    assert [c["claim"] for c in doc["claims"]] == [1, 2, 3, 4, 5]
+    assert [c["claim"] for c in doc["claims"]] == [1, 2, 3, 4, 5, 6]  # 6: moving rewards, not run here
     assert "claim 5:" in text and (tmp_path / "report.md").read_text().startswith("# neoRL")
 
 

@@ -105,8 +105,9 @@ def test_report_from_disk_json_and_markdown(tmp_path):
     s = doc["agents"]["N7"]
     for k in ("runs", "total_mean", "total_ci95", "last10_per_step"):
         assert k in s
-    assert s["runs"] == 5 and len(doc["claims"]) == 5
-    assert [c["claim"] for c in doc["claims"]] == [1, 2, 3, 4, 5]
+    assert s["runs"] == 5 and len(doc["claims"]) == 6
+    assert [c["claim"] for c in doc["claims"]] == [1, 2, 3, 4, 5, 6]
+    assert doc["claims"][5]["verdict"].startswith("inconclusive (agents missing: the moving-rewards sweep")
     assert doc["claims"][0]["verdict"].startswith("inconclusive (agents missing: brownian")
     md = R.to_markdown(rep)
     assert "## Claim 5" in md and "| N3+N7+N23 | 5 | 3000 |" in md

@@ -176,7 +176,8 @@ def test_sweep_end_to_end_resume_and_report(ray_session, main, tmp_path, capsys,
     rep = sweep.build_sweep_report(out)
     assert [p["dir"] for p in rep["points"]] == POINTS
     assert all(list(p["agents"]) == list(AGENTS) and p["agents"]["N7"]["runs"] == 2 for p in rep["points"])
-    assert [c["claim"] for c in rep["claims"]] == [1, 2, 3, 4, 5]
+    assert [c["claim"] for c in rep["claims"]] == [1, 2, 3, 4, 5, 6]
+    assert rep["claims"][5]["summary"].startswith("not in this sweep (needs the moving-rewards sweep")
     direct = [report.claim5(report.load_results([out / name]))["verdict"] for name in POINTS]
     c5 = rep["claims"][4]
     assert c5["points"] == 4 and c5["holds"] == direct.count("holds")

@@ -1,0 +1,37 @@
+"""`horde run moving-rewards`: the preset's grid as one sweep, read by `horde report` as claim 6."""
+import json
+
+import numpy as np
+
+from experiments.cli import main
+from experiments.report import load_results
+
+
+def test_moving_rewards_job_small(ray_session, tmp_path, capsys):
+    out = tmp_path / "mr"
+    rc = main(["run", "moving-rewards", "--runs", "2", "--steps", "2400", "--agents", "N7",
+               "--set", "swap_rewards_at=1200", "--out", str(out), "--no-progress", "--workers", "2"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "Claim 6" in text and (out / "moving-rewards.png").stat().st_size > 0
+    points = sorted(p.name for p in out.iterdir() if p.is_dir())
+    assert points == [f"priorities={p},swap_rewards_at={s}" for p in ("learned", "oracle", "static")
+                      for s in ("1200", "None")]
+    data = load_results([out])
+    assert set(data) == {f"N7 ({p}{c})" for p in ("static", "oracle", "learned") for c in ("", ", control")}
+    sw, ctl = data["N7 (learned)"], data["N7 (learned, control)"]
+    assert sw.swap_rewards_at == 1200 and ctl.swap_rewards_at is None
+    assert np.array_equal(sw.reward[:, :1200], ctl.reward[:, :1200])  # common random numbers
+    assert np.array_equal(data["N7 (static, control)"].reward, data["N7 (oracle, control)"].reward)
+    assert main(["report", str(out), "--format", "json", "-o", str(tmp_path / "r.json")]) == 0
+    c6 = json.loads((tmp_path / "r.json").read_text())["claims"][5]
+    assert c6["claim"] == 6 and c6["tests"] and "missing" not in c6["verdict"]
+    assert any("pending" in t["test"] for t in c6["tests"])  # no mono baseline in this run
+
+
+def test_moving_rewards_refuses_priorities_and_a_swap_outside_the_run(tmp_path, capsys):
+    assert main(["run", "moving-rewards", "--set", "priorities=learned", "--out", str(tmp_path / "a")]) == 2
+    assert "every priorities mode" in capsys.readouterr().err
+    assert main(["run", "moving-rewards", "--steps", "1000", "--out", str(tmp_path / "b")]) == 2
+    assert "swap_rewards_at=75000 must be a step inside the run" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
