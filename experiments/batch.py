@@ -402,6 +402,10 @@ depend on --workers, completion order or resuming.
 
 Precedence: preset < --config TOML < --runs/--steps/--agents/--seed < --set.
 
+moving-rewards is a grid (every priorities mode, with the rewards swapped at
+swap_rewards_at and without: the control, same seeds) run as one sweep into OUT;
+`horde report OUT` reads it as claim 6 (docs/moving-rewards.md).
+
 Ray: with no --address a fresh local instance is started (never one found via
 RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):
   ray job submit --address http://HEAD:8265 --working-dir . -- \\
