@@ -106,14 +106,19 @@ def learn_priorities(w, reward, n_good, n_bad, rate):
 
     The step's reward regressed on its captures by kind: with the prediction
     ``p = w_GOOD n_good + w_BAD n_bad`` and the error ``e = reward - p`` (computed
-    before either weight moves), ``w_k += rate * e * n_k``. A step without captures
-    changes nothing.
+    before either weight moves), ``w_k += rate * e * n_k / (n_good² + n_bad²)``:
+    normalised LMS. On a step with one capture (almost all of them) this is the plain
+    LMS step ``rate * e * n_k``; the normalisation keeps the steps with several
+    captures stable for every rate in (0, 1] (plain LMS has gain ``rate * Σ n_k²`` and
+    overshoots beyond 2: docs/moving-rewards.md). A step without captures changes nothing.
     """
-    if n_good == 0 and n_bad == 0:
+    nn = n_good * n_good + n_bad * n_bad
+    if nn == 0:
         return
     err = reward - (w[0] * n_good + w[1] * n_bad)
-    w[0] += rate * err * n_good
-    w[1] += rate * err * n_bad
+    step = rate * err / nn
+    w[0] += step * n_good
+    w[1] += step * n_bad
 
 
 def map_scales(maps, scale) -> np.ndarray:

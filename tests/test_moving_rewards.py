@@ -146,8 +146,16 @@ def test_lms_update_matches_a_plain_python_loop():
     for r, g, b in steps:
         arbiter.learn_priorities(w, r, g, b, 0.3)
         e = r - (ref[0] * g + ref[1] * b)
-        ref = [ref[0] + 0.3 * e * g, ref[1] + 0.3 * e * b]
+        nn = g * g + b * b
+        if nn:
+            ref = [ref[0] + 0.3 * e / nn * g, ref[1] + 0.3 * e / nn * b]
     assert w.tolist() == ref and ref != [0.0, 0.0]
+    # one capture: the plain LMS step; three GOOD at once no longer overshoot (plain: 3.5 -> -7.75)
+    w = np.array([1.0, -1.0])
+    arbiter.learn_priorities(w, 6.0, 1, 0, 0.5)
+    assert w.tolist() == [1.0 + 0.5 * 5.0, -1.0]
+    arbiter.learn_priorities(w, 3.0, 3, 0, 0.5)
+    assert w.tolist() == [3.5 + 0.5 * (3.0 - 10.5) / 9 * 3, -1.0] and 1.0 < w[0] < 3.5
 
 
 def test_learned_priorities_start_at_zero_and_find_the_signs():
