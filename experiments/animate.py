@@ -138,7 +138,7 @@ def record(agent, params, steps: int, seed: int, frozen: bool = False,
         rec.action.append(int(action))
         nxt, reward, terminated, truncated, info = env.step(action)
         if not frozen:
-            agent.learn(obs, action, nxt, info)
+            agent.learn(obs, action, nxt, info, reward=reward)
         total += reward
         rec.reward.append(float(reward))
         reset = bool(info["board_reset"])

@@ -28,7 +28,7 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
     for _ in tqdm(range(steps), disable=not progress, desc=f"play {config.name}", unit="step"):
         action = agent.act(obs)
         nxt, reward, terminated, truncated, info = env.step(action)
-        agent.learn(obs, action, nxt, info)
+        agent.learn(obs, action, nxt, info, reward=reward)
         total += reward
         good += info["captured_good"]
         bad += info["captured_bad"]

@@ -168,7 +168,7 @@ class BrownianAgent:
     def act(self, observation=None) -> int:
         return int(arbiter.random_action(self.rng))
 
-    def learn(self, observation, action, next_observation, info=None) -> bool:
+    def learn(self, observation, action, next_observation, info=None, *, reward=None) -> bool:
         """Nothing to learn; counts body transitions like NeoRLAgent does."""
         if info is not None and not info.get("transition", True):
             return False
