@@ -339,7 +339,7 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
     from experiments import report
     from experiments.stats import bootstrap_ci, mean_ci
 
-    claims = [c(dict(data)) for c in report.CLAIMS]
+    claims = [c(dict(data)) for c in report.CLAIMS[:5]]  # the paper's five (6 is moving rewards)
     spd = seconds_per_decision
     n: dict[str, Any] = {"verdicts": [c["verdict"] for c in claims], "claims": claims}
     steps = next(iter(data.values())).steps if data else 0

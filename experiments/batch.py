@@ -403,6 +403,10 @@ depend on --workers, completion order or resuming.
 
 Precedence: preset < --config TOML < --runs/--steps/--agents/--seed < --set.
 
+moving-rewards is a grid (every priorities mode, with the rewards swapped at
+swap_rewards_at and without: the control, same seeds) run as one sweep into OUT;
+`horde report OUT` reads it as claim 6 (docs/moving-rewards.md).
+
 Ray: with no --address a fresh local instance is started (never one found via
 RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):
   ray job submit --address http://HEAD:8265 --working-dir . -- \\
@@ -449,6 +453,12 @@ def report_outcome(outcome: Outcome, cfg: ExperimentConfig, file=None) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from experiments.config import PRESET_GRIDS
+
+    if args.experiment in PRESET_GRIDS:  # a grid of experiments (moving-rewards): one sweep
+        from experiments import moving_rewards
+
+        return moving_rewards.cmd_run(args)
     cfg = config_from_args(args.experiment, args)
     out = Path(args.out or Path("results") / cfg.name)
     outcome = run_experiment(cfg, out, workers=args.workers, address=args.address,

@@ -17,8 +17,11 @@ import numpy as np
 
 # Index of each entry of the float64 vector that the compiled kernels receive.
 (KP_WIDTH, KP_HEIGHT, KP_RADIUS, KP_V0, KP_DT, KP_R_GOOD, KP_R_BAD, KP_R_WIN,
- KP_FRAME_SKIP) = range(9)
-KP_SIZE = 9
+ KP_FRAME_SKIP, KP_PAYING) = range(10)
+"""KP_PAYING: the kind (+1 GOOD, -1 BAD) that pays ``reward_good`` now; the other pays
+``reward_bad``. GOOD until ``swap_rewards_at``, BAD from then on (moving rewards,
+envs.waterworld.core.set_swapped)."""
+KP_SIZE = 10
 FPS_MAX = 10_000.0
 FRAME_SKIP_MAX = 1000
 
@@ -65,6 +68,10 @@ class GameParams:
     """Frames per decision, PLE's ``frame_skip``: the thrust is held for k frames and their
     rewards summed; a win or a dead board ends the decision early (default 1: PLE's and the
     author's script)."""
+    swap_rewards_at: int | None = None
+    """Moving rewards: from this step (counted from 0 since the reset) on, the kinds swap roles —
+    a GOOD creep pays ``reward_bad``, a BAD one ``reward_good``, and the win and dead-board
+    rules follow the kind that now pays ``reward_good``; the observed kinds stay. None: never."""
 
     def __post_init__(self) -> None:
         _check_int("width", self.width, 32, 4096)
@@ -79,6 +86,15 @@ class GameParams:
             _check_real(name, getattr(self, name))
         if not isinstance(self.noop, (bool, np.bool_)):
             raise ValueError(f"noop must be True or False, got {self.noop!r}")
+        s = self.swap_rewards_at
+        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
+            raise ValueError(f"swap_rewards_at must be None (never) or a step index >= 0, got {s!r}")
+        if s is not None:
+            object.__setattr__(self, "swap_rewards_at", int(s))
+
+    def swapped(self, steps: int) -> bool:
+        """Whether the kinds have swapped roles for the step played after ``steps`` steps."""
+        return self.swap_rewards_at is not None and steps >= self.swap_rewards_at
 
     @property
     def radius(self) -> int:
@@ -116,7 +132,7 @@ class GameParams:
         return 4 + 3 * self.num_creeps
 
     def kernel_params(self) -> np.ndarray:
-        """float64[KP_SIZE] vector for the compiled kernels (indices ``KP_*``)."""
+        """float64[KP_SIZE] vector for the compiled kernels (indices ``KP_*``), before any swap."""
         kp = np.empty(KP_SIZE, dtype=np.float64)
         kp[KP_WIDTH] = self.width
         kp[KP_HEIGHT] = self.height
@@ -127,4 +143,5 @@ class GameParams:
         kp[KP_R_BAD] = self.reward_bad
         kp[KP_R_WIN] = self.reward_win
         kp[KP_FRAME_SKIP] = self.frame_skip
+        kp[KP_PAYING] = 1.0  # GOOD pays reward_good (core.set_swapped changes it)
         return kp

@@ -1,0 +1,273 @@
+"""Moving rewards: does changing priorities during an agent's life need retraining?
+
+The experiment (``horde run moving-rewards``, docs/moving-rewards.md) is a grid of
+ordinary experiments run as one sweep (experiments.sweep): every priorities mode
+(``static``, ``oracle``, ``learned``) with the rewards swapped at ``swap_rewards_at``
+and without the swap (the control). Seeds are common random numbers — run i of
+agent A has the seed ``run_seed(S, A, i)`` at every point — so a swapped run and
+its control are the same run, step for step, up to the swap.
+
+Layout: ``OUT/sweep.json`` and one results directory per point,
+``OUT/priorities=<p>,swap_rewards_at=<s>/`` (``None``: the control). The report
+(``horde report OUT``, claim 6) reads such a sweep as agents named
+``<agent> (<priorities>)`` (swapped) and ``<agent> (<priorities>, control)``.
+
+Recovery (:func:`recovery`): on the curves averaged over runs, the first t >= 0
+such that the swapped agent's mean reward over ``[swap + t, swap + t + W)``
+(W = ``RECOVERY_WINDOW``) is at least ``RECOVERY_FRACTION`` of the control's over
+the same window; ``inf`` ("never") if no such window fits in the run.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from experiments import store
+
+RECOVERY_WINDOW = 5_000
+RECOVERY_FRACTION = 0.9
+CI_STEP = 10
+"""Resolution (steps) of the window starts that recovery's bootstrap draws test."""
+CONTROL = "control"
+NEVER = math.inf
+
+
+# --------------------------------------------------------------------------- the measure
+def recovery(swapped: np.ndarray, control: np.ndarray, swap: int,
+             window: int = RECOVERY_WINDOW, fraction: float = RECOVERY_FRACTION) -> float:
+    """Steps after ``swap`` until the swapped curve recovers; ``inf`` if it never does.
+
+    swapped, control: float[T] curves (reward per step averaged over runs) of the same
+    length. The first t >= 0 with ``mean(swapped[swap+t : swap+t+window]) >= fraction *
+    mean(control[swap+t : swap+t+window])``; windows never reach back before the swap.
+    """
+    s = np.asarray(swapped, dtype=np.float64)
+    c = np.asarray(control, dtype=np.float64)
+    if s.shape != c.shape or s.ndim != 1:
+        raise ValueError(f"swapped and control must be curves of the same length, got {s.shape}, {c.shape}")
+    if isinstance(swap, bool) or not isinstance(swap, (int, np.integer)) or not 0 <= swap <= s.size:
+        raise ValueError(f"swap must be a step in [0, {s.size}], got {swap!r}")
+    n = s.size - swap - window + 1  # windows that fit
+    if n <= 0:
+        return NEVER
+    cs = np.concatenate([[0.0], np.cumsum(s[swap:])])
+    cc = np.concatenate([[0.0], np.cumsum(c[swap:])])
+    ws = cs[window:window + n] - cs[:n]
+    wc = cc[window:window + n] - cc[:n]
+    hit = np.flatnonzero(ws >= fraction * wc)
+    return float(hit[0]) if hit.size else NEVER
+
+
+def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int | None = None,
+                seed: int | None = None, window: int = RECOVERY_WINDOW,
+                fraction: float = RECOVERY_FRACTION) -> tuple[float, float, float]:
+    """(recovery, low, high): recovery of the run-averaged curves and its paired bootstrap 95% CI.
+
+    swapped, control: reward[R, T] of the same R runs (run i of both has the same seed),
+    resampled together (pairs kept). The estimate is exact to the step; the bootstrap
+    draws test windows starting every ``CI_STEP`` steps (so a bound is the first such start
+    at or after the exact value: the CI is at 10-step resolution, which keeps a report of
+    a full experiment to seconds). ``inf`` bounds mean "never" in that share of draws.
+    """
+    from experiments.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
+
+    draws = BOOTSTRAP_DRAWS if draws is None else draws
+    seed = BOOTSTRAP_SEED if seed is None else seed
+    s = np.asarray(swapped)
+    c = np.asarray(control)
+    if s.shape != c.shape or s.ndim != 2:
+        raise ValueError(f"swapped and control must be reward[runs, steps] of one shape, got {s.shape}, {c.shape}")
+    r = s.shape[0]
+    est = recovery(s.mean(axis=0, dtype=np.float64), c.mean(axis=0, dtype=np.float64), swap, window, fraction)
+    if r < 2:
+        return est, math.nan, math.nan
+    k = CI_STEP
+    wb = -(-window // k)  # the window in blocks (rounded up)
+    nb = (s.shape[1] - swap) // k
+    bs = s[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
+    bc = c[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
+    n = nb - wb + 1  # window starts that fit
+    if n <= 0:
+        return est, NEVER, NEVER
+    # per run, the sum over each window: a draw's window sums are their weighted mean
+    cs = np.concatenate([np.zeros((r, 1)), np.cumsum(bs, axis=1)], axis=1)
+    cc = np.concatenate([np.zeros((r, 1)), np.cumsum(bc, axis=1)], axis=1)
+    ws = cs[:, wb:wb + n] - cs[:, :n]
+    wc = fraction * (cc[:, wb:wb + n] - cc[:, :n])
+    rng = np.random.Generator(np.random.PCG64(seed))
+    vals = np.empty(draws)
+    for d in range(draws):
+        wts = np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float64)
+        hit = np.flatnonzero(wts @ ws >= wts @ wc)
+        vals[d] = hit[0] * k if hit.size else NEVER
+    lo, hi = np.quantile(vals, [0.025, 0.975], method="inverted_cdf")
+    return est, float(lo), float(hi)
+
+
+# --------------------------------------------------------------------------- the results
+def agent_label(agent: str, priorities: str, control: bool) -> str:
+    """How the report names an agent of a moving-rewards point: ``N7 (learned)``, ``N7 (learned, control)``."""
+    return f"{agent} ({priorities}, {CONTROL})" if control else f"{agent} ({priorities})"
+
+
+def parse_label(label: str) -> tuple[str, str, bool] | None:
+    """(agent, priorities, control) of a label made by :func:`agent_label`, else None."""
+    head, sep, tail = label.partition(" (")
+    if not sep or not tail.endswith(")"):
+        return None
+    parts = [p.strip() for p in tail[:-1].split(",")]
+    if len(parts) == 1:
+        return head, parts[0], False
+    if len(parts) == 2 and parts[1] == CONTROL:
+        return head, parts[0], True
+    return None
+
+
+def is_moving_sweep(d: Path) -> bool:
+    """Whether ``d`` is a sweep over ``swap_rewards_at`` (a moving-rewards experiment)."""
+    try:
+        sweep = store.read_json(d / "sweep.json", "")
+    except ValueError:
+        return False
+    return any(k == "swap_rewards_at" for k, _ in sweep.get("grid", []))
+
+
+def find_moving(paths: Iterable[str | Path]) -> list[Path]:
+    """Moving-rewards sweeps named by ``paths`` or found below them (any depth)."""
+    found = []
+    for p in map(Path, paths):
+        if not p.is_dir():
+            continue
+        for d in [p, *sorted(q.parent for q in p.rglob("sweep.json"))]:
+            if is_moving_sweep(d) and d.resolve() not in {f.resolve() for f in found}:
+                found.append(d)
+    return found
+
+
+def load_moving(d: Path) -> list[tuple[str, np.ndarray, str, int | None]]:
+    """Every (label, reward int8[R, T], source dir, swap step) of a moving-rewards sweep."""
+    sweep = store.read_json(d / "sweep.json", f"{d}: no sweep.json")
+    out = []
+    for p in sweep.get("points", []):
+        values = p["values"]
+        pri = values.get("priorities", sweep.get("base", {}).get("priorities", "static"))
+        swap = values.get("swap_rewards_at", sweep.get("base", {}).get("swap_rewards_at"))
+        pd = d / p["dir"]
+        if not (pd / store.MANIFEST).is_file():
+            continue
+        for agent in store.list_agents(pd):
+            reward = store.load_agent(pd, agent)["reward"]
+            out.append((agent_label(agent, pri, swap is None), reward, str(pd), swap))
+    return out
+
+
+def pairs(data: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """(agent, priorities, swapped label) for every swapped agent of ``data`` whose control is there too."""
+    out = []
+    for label in data:
+        parsed = parse_label(label)
+        if parsed and not parsed[2] and agent_label(parsed[0], parsed[1], True) in data:
+            out.append((parsed[0], parsed[1], label))
+    return out
+
+
+# --------------------------------------------------------------------------- the job
+def cmd_run(args) -> int:
+    """``horde run moving-rewards``: the preset's grid as one sweep, then claim 6's numbers."""
+    from experiments import sweep
+    from experiments.config import PRESET_GRIDS, parse_set
+
+    if any(k in ("priorities",) for k in parse_set(args.set_items)):
+        raise ValueError(f"{args.experiment} runs every priorities mode: do not --set priorities")
+    overrides = {"runs": args.runs, "steps": args.steps, "seed": args.seed,
+                 "agents": tuple(a.strip() for a in args.agents.split(",") if a.strip())
+                 if args.agents is not None else None}
+    base = sweep.build_base(args.experiment, args.config, overrides, args.set_items)
+    if base.swap_rewards_at is None or base.swap_rewards_at >= base.steps:
+        raise ValueError(f"{args.experiment}: swap_rewards_at={base.swap_rewards_at!r} must be a step "
+                         f"inside the run (0 .. {base.steps - 1})")
+    grid = [(k, tuple(base.swap_rewards_at if (k == "swap_rewards_at" and v is not None) else v
+                      for v in vals)) for k, vals in PRESET_GRIDS[args.experiment]]
+    out = Path(args.out or Path("results") / base.name)
+    outcome = sweep.run_sweep(base, grid, out, workers=args.workers, address=args.address,
+                              checkpoint=args.checkpoint, progress=not args.no_progress)
+    print(f"{base.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
+          f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
+    from experiments.report import build_report, to_markdown
+
+    from experiments.report import load_results
+
+    fig = figure(load_results([out]), out / f"{FIGURE_STEM}.png")
+    print(f"figure: {fig}")
+    rep = build_report([out])
+    c6 = next(c for c in rep["claims"] if c["claim"] == 6)
+    print(to_markdown({"agents": {}, "claims": [c6], "definitions": {}}).split("\n", 4)[-1])
+    if outcome.failed:
+        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:")
+        for name, err in sorted(outcome.failed.items()):
+            print(f"  {name}: {err}")
+        return 1
+    return 0
+
+
+# --------------------------------------------------------------------------- the figure
+FIGURE_STEM = "moving-rewards"
+MODES = ("static", "oracle", "learned")
+
+
+def _binned(reward: np.ndarray, start: int, stop: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin)."""
+    stop = start + (stop - start) // width * width
+    curve = reward[:, start:stop].mean(axis=0, dtype=np.float64).reshape(-1, width).mean(axis=1)
+    return np.arange(curve.size) * width + width / 2, curve
+
+
+def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: int = 30_000,
+           zoom: tuple[int, int] = (2_000, 6_000), width: int = 1_000, zoom_width: int = 250) -> Path:
+    """Reward per step around the swap, per agent: swapped runs of each priorities mode and controls.
+
+    data: the report's agents (experiments.report.load_results of a moving-rewards sweep).
+    Top row: ``before`` steps before to ``after`` after the swap, bins of ``width`` steps;
+    bottom row: the zoom (steps before, after) in bins of ``zoom_width``.
+    """
+    from experiments.plots import _pyplot
+
+    plt = _pyplot()
+    agents = list(dict.fromkeys(a for a, _, _ in pairs(data)))
+    fig, axes = plt.subplots(2, len(agents), figsize=(4.2 * len(agents), 6.4), squeeze=False)
+    colours = {"static": "tab:red", "oracle": "tab:green", "learned": "tab:blue"}
+    for j, a in enumerate(agents):
+        for row, (b, f, w) in enumerate(((before, after, width), (zoom[0], zoom[1], zoom_width))):
+            ax = axes[row, j]
+            for mode in MODES:
+                sw, ctl = data.get(agent_label(a, mode, False)), data.get(agent_label(a, mode, True))
+                if sw is None or sw.swap_rewards_at is None:
+                    continue
+                s = sw.swap_rewards_at
+                lo, hi = max(0, s - b), min(sw.steps, s + f)
+                x, y = _binned(sw.reward, lo, hi, w)
+                ax.plot(x + lo - s, y * 1000, color=colours[mode], label=f"{mode}, swapped")
+                if ctl is not None and mode != "oracle":  # oracle's control is static's (same runs)
+                    x, y = _binned(ctl.reward, lo, hi, w)
+                    ax.plot(x + lo - s, y * 1000, color=colours[mode], ls=":", lw=1.2,
+                            label=f"{mode}, control (no swap)")
+            ax.axvline(0, color="k", lw=0.8)
+            ax.axhline(0, color="grey", lw=0.5)
+            ax.set_title(a if row == 0 else f"{a}, zoom", fontsize=10)
+            ax.set_xlabel(f"steps from the swap (bins of {w:,})")
+            if j == 0:
+                ax.set_ylabel("reward per 1,000 steps")
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    runs = next(iter(data.values())).runs if data else 0
+    fig.legend(h, lab, loc="lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs each)",
+                 fontsize=11)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
