@@ -38,8 +38,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
-from experiments.config import (PRESETS, ExperimentConfig, RunConfig, build_config, describe_fields,
-                                table_bytes, validate)
+from experiments.config import (PRESETS, SB3_AGENTS, ExperimentConfig, RunConfig, agent_kind, build_config,
+                                describe_fields, table_bytes, validate)
 from experiments.seeds import run_seed
 
 # Memory a worker needs besides the learner tables: interpreter, numpy, numba,
@@ -49,6 +49,8 @@ OBJECT_STORE_BYTES = 256 * 2 ** 20  # tasks return a few numbers: a small store 
 # Retries of a task: worker crashes and OOM kills (max_retries) and, with
 # retry_exceptions, Python errors inside the run too: a couple, then it is reported.
 MAX_RETRIES = 2
+# Memory an SB3 run (torch, its networks, DQN's replay buffer) needs besides the worker.
+SB3_BYTES = 1024 * 2 ** 20
 
 
 # --------------------------------------------------------------------------- one run
@@ -57,15 +59,15 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
     """Run one (agent, run) and write its result file; return small metadata.
 
     Idempotent: if the run is already complete on disk it is not run again
-    (a retried task or a duplicate submission costs nothing).
+    (a retried task or a duplicate submission costs nothing).  The agent's kind
+    picks the loop: neoRL and Brownian motion experiments.run, ``mono-N<n>``
+    experiments.mono_run, ``dqn`` / ``ppo`` experiments.sb3.  ``cpu_seconds`` is
+    the CPU time of the run in this process, kernels compiled or loaded beforehand.
     """
-    from experiments.run import run as fast_run
-
     out_dir = Path(out_dir)
     agent = run_config.agent
     if not store.run_complete(out_dir, agent, run, run_config.steps, checkpoint):
-        result = fast_run(run_config.game_params(), run_config.agent_config(), run_config.steps, seed,
-                          keep_agent=checkpoint)
+        result, cpu_seconds = _run_agent(run_config, seed, checkpoint)
         reward = np.asarray(result.reward)
         if reward.dtype != np.int8:
             reward = reward.astype(np.int8)
@@ -75,10 +77,36 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
             # save() itself writes to a temp name and renames (atomic); a retried task overwrites.
             ckpt.save(result.agent, store.agent_path(out_dir, agent, run), overwrite=True)
         store.write_run(out_dir, agent, run, reward=reward, good=int(result.good), bad=int(result.bad),
-                        resets=int(result.resets), seed=seed, seconds=float(result.seconds))
+                        resets=int(result.resets), seed=seed, seconds=float(result.seconds),
+                        cpu_seconds=cpu_seconds)
     d = store.load_run(store.run_path(out_dir, agent, run))
     return {"agent": agent, "run": run, "total": int(d["reward"].sum(dtype=np.int64)),
             "seconds": float(d["seconds"]), "good": int(d["good"]), "bad": int(d["bad"])}
+
+
+def _run_agent(rc: RunConfig, seed: int, checkpoint: bool):
+    """(RunResult, CPU seconds) of one run of ``rc.agent``, dispatched by the agent's kind."""
+    kind = agent_kind(rc.agent)
+    if checkpoint and kind not in ("brownian", "neorl"):
+        raise ValueError(f"--checkpoint saves neoRL agents only, not {rc.agent!r}")
+    if kind in SB3_AGENTS:
+        from experiments import sb3
+
+        result = sb3.run(rc.game_params(), kind, getattr(rc, kind), rc.steps, seed)
+        return result, float(result.cpu_seconds)
+    if kind == "mono":
+        from experiments import mono_run
+
+        mono_run.run(rc.game_params(), rc.agent, rc.mono, 0, seed)  # compiles / loads the loop
+        c0 = time.process_time()
+        result = mono_run.run(rc.game_params(), rc.agent, rc.mono, rc.steps, seed)
+        return result, time.process_time() - c0
+    from experiments.run import run as fast_run
+
+    fast_run(rc.game_params(), rc.agent_config(), 0, seed)  # compiles / loads the loop
+    c0 = time.process_time()
+    result = fast_run(rc.game_params(), rc.agent_config(), rc.steps, seed, keep_agent=checkpoint)
+    return result, time.process_time() - c0
 
 
 def execute_runs(jobs: list[tuple[RunConfig, int, int]], out_dir: str | Path,
@@ -108,13 +136,16 @@ def run_cost(agent: str, steps: int) -> float:
 
     # Fitted on this 2-core machine: N7 0.10 s, N50 0.69 s, N90 3.7 s per 150,000 steps;
     # the (1 + cells / 8000) term is the cache misses of tables beyond the caches.
+    if agent_kind(agent) in SB3_AGENTS:
+        return steps * 1e-3  # about 100-260 s per 150,000 steps here (docs/baselines.md)
     cells = sum(n * n for n in agent_maps(agent))
     return steps * (0.7e-6 + 1.5e-9 * cells * (1.0 + cells / 8000.0))
 
 
 def task_memory(agent: str) -> int:
     """Bytes a task of ``agent`` declares to Ray: learner tables + worker overhead."""
-    return table_bytes(agent) + WORKER_OVERHEAD_BYTES
+    extra = SB3_BYTES if agent_kind(agent) in SB3_AGENTS else 0
+    return table_bytes(agent) + WORKER_OVERHEAD_BYTES + extra
 
 
 def plan(cfg: ExperimentConfig, out: str | Path, checkpoint: bool = False,

@@ -22,14 +22,18 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+from experiments.baseline_config import GROUPS, DQNParams, MonoParams, PPOParams
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
-# ("N7", "N3+N7+N23"); neorl-method.md, "The experiments".
-_AGENT_RE = re.compile(r"^(brownian|N[1-9]\d*(\+N[1-9]\d*)*)$")
+# ("N7", "N3+N7+N23"); neorl-method.md, "The experiments"; or a baseline
+# (docs/baselines.md): the monolithic tabular learner "mono-N<n>", SB3's "dqn", "ppo".
+_AGENT_RE = re.compile(r"^(brownian|dqn|ppo|mono-N[1-9]\d*|N[1-9]\d*(\+N[1-9]\d*)*)$")
+SB3_AGENTS = ("dqn", "ppo")
 SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
@@ -73,6 +77,12 @@ class RunParameters:
     """Bonus when no GOOD creep is left and the board is dealt again (+5)."""
     noop: bool = False
     """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
+    mono: MonoParams = MonoParams()
+    """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""
+    dqn: DQNParams = DQNParams()
+    """Stable-Baselines3 DQN (agent ``dqn``): ``dqn.<field>``, defaults SB3's."""
+    ppo: PPOParams = PPOParams()
+    """Stable-Baselines3 PPO (agent ``ppo``): ``ppo.<field>``, defaults SB3's."""
 
 
 @dataclass(frozen=True)
@@ -85,7 +95,8 @@ class RunConfig(RunParameters):
     """
 
     agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>`` or a ``+``-joined set of maps (``N3+N7+N23``)."""
+    """Agent name: ``brownian``, ``N<k>``, a ``+``-joined set of maps (``N3+N7+N23``), or a baseline
+    ``mono-N<k>``, ``dqn``, ``ppo``."""
     steps: int = 150_000
     """Time steps of the run (one action, one game step each)."""
 
@@ -145,6 +156,9 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Experiment 2: three single layers and their multi-resolution union.
     "multi-res": ExperimentConfig(
         name="multi-res", agents=("N3", "N7", "N23", "N3+N7+N23")),
+    # Issue 13 (docs/baselines.md): what a user would pick instead, beside the best neoRL agents.
+    "baselines": ExperimentConfig(
+        name="baselines", agents=("brownian", "mono-N7", "dqn", "ppo", "N10", "N3+N7+N23"), runs=20),
 }
 
 
@@ -183,6 +197,12 @@ def describe_fields(cls: type = ExperimentConfig) -> str:
         default = f.default
         if isinstance(default, tuple):
             default = ",".join(default)
+        if f.name in GROUPS:  # a group of fields, set as <group>.<field>
+            gdocs = field_docs(GROUPS[f.name])
+            lines.append(f"  {f.name}.*: {docs.get(f.name, '')}")
+            lines.extend(f"    {f.name}.{g.name} ({_type_name(GROUPS[f.name], g)}, default {g.default}): "
+                         f"{gdocs.get(g.name, '')}" for g in fields(GROUPS[f.name]))
+            continue
         lines.append(f"  {f.name} ({_type_name(cls, f)}, default {default}): {docs.get(f.name, '')}")
     return "\n".join(lines)
 
@@ -201,12 +221,39 @@ _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
 
 
+def _group_key(key: str, cls: type) -> tuple[type, str] | None:
+    """``"dqn.learning_rate"`` -> (DQNParams, "learning_rate") when ``cls`` has that group; else None.
+
+    A group named without a field, or a field the group lacks, is a ValueError listing the valid keys.
+    """
+    types = _field_types(cls)
+    head, dot, sub = key.partition(".")
+    gcls = types.get(head)
+    if not (isinstance(gcls, type) and dataclasses.is_dataclass(gcls)):
+        return None
+    valid = ", ".join(f"{head}.{f.name}" for f in fields(gcls))
+    if not dot:
+        raise ValueError(f"{key!r} is a group of fields: set one of {valid}")
+    if sub not in {f.name for f in fields(gcls)}:
+        raise ValueError(f"unknown config key {key!r}; valid keys of {head}: {valid}")
+    return gcls, sub
+
+
 def parse_value(key: str, text: str, cls: type = ExperimentConfig) -> Any:
-    """Parse the string ``text`` for field ``key`` against its declared type (no eval)."""
+    """Parse the string ``text`` for field ``key`` against its declared type (no eval).
+
+    A dotted key ``group.field`` (``dqn.learning_rate``) is parsed against the group's field.
+    """
+    group = _group_key(key, cls)
+    if group is not None:
+        return _parse_scalar(key, _field_types(group[0])[group[1]], text)
     types = _field_types(cls)
     if key not in types:
         raise ValueError(f"unknown config key {key!r}; valid keys: {', '.join(types)}")
-    t = types[key]
+    return _parse_scalar(key, types[key], text)
+
+
+def _parse_scalar(key: str, t: Any, text: str) -> Any:
     s = text.strip()
     if typing.get_origin(t) is tuple:
         return tuple(a.strip() for a in s.split(",") if a.strip())
@@ -230,7 +277,10 @@ def parse_value(key: str, text: str, cls: type = ExperimentConfig) -> Any:
 
 
 def parse_set(items: list[str] | None, cls: type = ExperimentConfig) -> dict[str, Any]:
-    """``["alpha=0.05", "agents=N3,N7"]`` -> ``{"alpha": 0.05, "agents": ("N3", "N7")}``."""
+    """``["alpha=0.05", "agents=N3,N7"]`` -> ``{"alpha": 0.05, "agents": ("N3", "N7")}``.
+
+    Dotted keys stay dotted (``{"dqn.learning_rate": 0.0005}``): apply them with :func:`apply`.
+    """
     out: dict[str, Any] = {}
     for item in items or []:
         key, sep, value = item.partition("=")
@@ -240,15 +290,41 @@ def parse_set(items: list[str] | None, cls: type = ExperimentConfig) -> dict[str
     return out
 
 
+def apply(cfg, overrides: Mapping[str, Any]):
+    """``cfg`` with ``overrides`` replaced; dotted keys replace one field of a group (``dqn.gamma``)."""
+    plain = {k: v for k, v in overrides.items() if "." not in k}
+    cfg = replace(cfg, **plain)
+    for k, v in overrides.items():
+        if "." in k:
+            head, _, sub = k.partition(".")
+            cfg = replace(cfg, **{head: replace(getattr(cfg, head), **{sub: v})})
+    return cfg
+
+
 def _coerce(key: str, value: Any, cls: type = ExperimentConfig) -> Any:
-    """Check a TOML value against the field's declared type (TOML already typed it)."""
+    """Check a TOML value against the field's declared type (TOML already typed it).
+
+    A group (``dqn``) takes a table of its fields (a manifest's nested dict): fields
+    missing from it keep their defaults; a dotted key is checked against the group's field.
+    """
+    group = _group_key(key, cls) if "." in key else None
+    if group is not None:
+        return _coerce_scalar(key, _field_types(group[0])[group[1]], value)
     types = _field_types(cls)
     if key not in types:
         raise ValueError(f"unknown config key {key!r}; valid keys: {', '.join(types)}")
     t = types[key]
+    if isinstance(t, type) and dataclasses.is_dataclass(t):
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{key}={value!r}: expected a table of {key}.<field> values")
+        return t(**{k: _coerce(f"{key}.{k}", v, cls) for k, v in value.items()})
+    return _coerce_scalar(key, t, value)
+
+
+def _coerce_scalar(key: str, t: Any, value: Any) -> Any:
     if typing.get_origin(t) is tuple:
         if isinstance(value, str):
-            return parse_value(key, value, cls)
+            return _parse_scalar(key, t, value)
         if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
             return tuple(value)
         raise ValueError(f"{key}={value!r}: expected a list of strings")
@@ -279,7 +355,13 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"config file {str(p)!r} not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
-    return {k: _coerce(k, v) for k, v in data.items()}
+    flat: dict[str, Any] = {}
+    for k, v in data.items():
+        if k in GROUPS and isinstance(v, Mapping):  # a [dqn] table: its keys, each checked
+            flat.update({f"{k}.{sk}": sv for sk, sv in v.items()})
+        else:
+            flat[k] = v
+    return {k: _coerce(k, v) for k, v in flat.items()}
 
 
 def from_dict(data: Mapping[str, Any]) -> ExperimentConfig:
@@ -295,10 +377,10 @@ def build_config(preset: str, toml_path: str | Path | None = None,
         raise ValueError(f"unknown experiment {preset!r}; choose one of: {', '.join(PRESETS)}")
     cfg = PRESETS[preset]
     if toml_path is not None:
-        cfg = replace(cfg, **load_toml(toml_path))
+        cfg = apply(cfg, load_toml(toml_path))
     if overrides:
-        cfg = replace(cfg, **{k: _coerce(k, v) for k, v in overrides.items() if v is not None})
-    cfg = replace(cfg, **parse_set(set_items))
+        cfg = apply(cfg, {k: _coerce(k, v) for k, v in overrides.items() if v is not None})
+    cfg = apply(cfg, parse_set(set_items))
     cfg = replace(cfg, scale=cfg.scale.lower())
     validate(cfg)
     return cfg
@@ -309,19 +391,34 @@ def validate_agent_name(name: str) -> str:
     """Return ``name`` if it is a valid agent name, else raise ValueError saying what is allowed."""
     if not isinstance(name, str) or not _AGENT_RE.match(name):
         raise ValueError(
-            f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. 'N7') "
-            f"or maps joined by '+' (e.g. 'N3+N7+N23')")
-    if name != "brownian":
+            f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. 'N7'), "
+            f"maps joined by '+' (e.g. 'N3+N7+N23'), or a baseline 'mono-N<k>', 'dqn', 'ppo'")
+    if agent_kind(name) == "neorl":
         ns = [int(p[1:]) for p in name.split("+")]
         if len(set(ns)) != len(ns):
             raise ValueError(f"agent {name!r} lists a map twice")
     return name
 
 
-def agent_maps(name: str) -> list[int]:
-    """Resolutions of an agent's maps (``[]`` for Brownian motion)."""
+def agent_kind(name: str) -> str:
+    """Which learner a (valid) agent name runs: ``brownian``, ``neorl``, ``mono``, ``dqn`` or ``ppo``."""
+    if name in ("brownian", *SB3_AGENTS):
+        return name
+    return "mono" if name.startswith("mono-") else "neorl"
+
+
+def mono_resolution(name: str) -> int:
+    """N of a ``mono-N<n>`` agent."""
     validate_agent_name(name)
-    return [] if name == "brownian" else [int(p[1:]) for p in name.split("+")]
+    if agent_kind(name) != "mono":
+        raise ValueError(f"agent {name!r} is not a monolithic learner 'mono-N<k>'")
+    return int(name[len("mono-N"):])
+
+
+def agent_maps(name: str) -> list[int]:
+    """Resolutions of a neoRL agent's maps (``[]`` for Brownian motion and the baselines)."""
+    validate_agent_name(name)
+    return [int(p[1:]) for p in name.split("+")] if agent_kind(name) == "neorl" else []
 
 
 def validate(cfg: ExperimentConfig) -> ExperimentConfig:
@@ -364,6 +461,8 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     if cfg.noop:
         raise ValueError("noop=True: the agents use the four thrusts only (neorl-method.md); "
                          "runs need noop=false")
+    for group in GROUPS:
+        getattr(cfg, group).validate()
     # The game's and the agent's own checks, so nothing fails later inside a worker.
     rc = cfg.run_config(cfg.agents[0])
     try:
@@ -371,6 +470,8 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     except ImportError:  # pragma: no cover - game package absent
         pass
     for a in cfg.agents:
+        if agent_kind(a) not in ("brownian", "neorl"):
+            continue  # baselines: their groups were checked above
         try:
             replace(rc, agent=a).agent_config()
         except ImportError:  # pragma: no cover - method package absent
@@ -380,12 +481,19 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
 
 def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
                  ignore: tuple[str, ...] = EXTENT_FIELDS) -> list[str]:
-    """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines."""
+    """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines.
+
+    A field group (``mono``, ``dqn``, ``ppo``) missing on one side counts as its defaults,
+    so directories written before the baselines existed resume as before.
+    """
     out = []
     for k in sorted(set(old) | set(new)):
         if k in ignore:
             continue
         a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
+        if k in GROUPS:
+            default = dataclasses.asdict(GROUPS[k]())
+            a, b = (default if v == "<missing>" else v for v in (a, b))
         if isinstance(a, list):
             a = tuple(a)
         if isinstance(b, list):
@@ -396,5 +504,10 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
 
 
 def table_bytes(agent: str) -> int:
-    """Bytes of the agent's learner tables: per map N² states × 4 actions × N² learners × float32."""
+    """Bytes of the agent's learner tables: per map N² states × 4 actions × N² learners × float32.
+
+    ``mono-N<n>``: its one table, N⁶ joint states × 4 actions × float32; SB3 agents: none here.
+    """
+    if agent_kind(agent) == "mono":
+        return mono_resolution(agent) ** 6 * 4 * 4
     return sum(n ** 4 * 4 * 4 for n in agent_maps(agent))

@@ -67,8 +67,11 @@ def atomic_path(final: str | Path, suffix: str = ".npz") -> Iterator[Path]:
 
 
 def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good: int, bad: int,
-              resets: int, seed: int, seconds: float) -> Path:
-    """Write one run's results atomically; returns the final path."""
+              resets: int, seed: int, seconds: float, cpu_seconds: float = float("nan")) -> Path:
+    """Write one run's results atomically; returns the final path.
+
+    ``cpu_seconds``: CPU time of the run (files written before it existed lack it: NaN).
+    """
     reward = np.asarray(reward)
     if reward.dtype != np.int8 or reward.ndim != 1:
         raise ValueError(f"reward must be int8[steps], got {reward.dtype}{list(reward.shape)}")
@@ -77,7 +80,8 @@ def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good
         with open(tmp, "wb") as fh:
             np.savez_compressed(
                 fh, reward=reward, good=np.int64(good), bad=np.int64(bad), resets=np.int64(resets),
-                seed=np.int64(seed), seconds=np.float64(seconds), run=np.int64(run),
+                seed=np.int64(seed), seconds=np.float64(seconds), cpu_seconds=np.float64(cpu_seconds),
+                run=np.int64(run),
                 agent=np.str_(agent), steps=np.int64(reward.shape[0]),
                 format_version=np.int64(FORMAT_VERSION))
     return path
@@ -158,6 +162,7 @@ def load_agent(out: str | Path, agent: str) -> dict[str, np.ndarray]:
     res = {"reward": np.stack([d["reward"] for d in loaded])}
     for k in ("run", "good", "bad", "resets", "seed", "seconds"):
         res[k] = np.array([d[k] for d in loaded])
+    res["cpu_seconds"] = np.array([d.get("cpu_seconds", np.nan) for d in loaded], dtype=np.float64)
     return res
 
 
