@@ -36,11 +36,12 @@ def _check(group: str, checks) -> None:
 class MonoParams:
     """The monolithic tabular Q-learner ``mono-N<n>`` (horde.mono): one table Q[s, a] over N⁶ joint states.
 
-    Defaults chosen by the sweep reported in docs/baselines.md (the neoRL
-    defaults α = 0.1, γ = 0.9, ε = 0 are among the points swept).
+    Defaults chosen by the small sweep reported in docs/baselines.md (α in
+    {0.05, 0.1, 0.3, 1}, γ in {0.5, 0.9, 0.99}, ε in {0, 0.01, 0.1}, 20 runs
+    each of mono-N7): the best point; every point's CI overlaps it.
     """
 
-    alpha: float = 0.1
+    alpha: float = 0.3
     """Learning rate α of the one Q-learner, in (0, 1]."""
     gamma: float = 0.9
     """Discount γ of the game's reward, in [0, 1]."""

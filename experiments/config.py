@@ -470,6 +470,10 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     except ImportError:  # pragma: no cover - game package absent
         pass
     for a in cfg.agents:
+        if agent_kind(a) == "mono":
+            from horde.mono import check_resolution
+
+            check_resolution(mono_resolution(a))
         if agent_kind(a) not in ("brownian", "neorl"):
             continue  # baselines: their groups were checked above
         try:

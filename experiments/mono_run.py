@@ -1,0 +1,129 @@
+"""One run of the monolithic tabular baseline ``mono-N<n>`` (horde.mono): one compiled loop.
+
+The same shape as experiments.run, the neoRL agents' fast door: a picklable
+pure function ``run(game_params, agent, params, steps, seed)`` builds the game
+state and the table, then one numba loop composes the game's kernels
+(``envs.waterworld.core.game_step`` / ``deal_board``) with horde.mono's
+(``joint_state``, ``mono_action``, ``q_learning_update``).  Seeds follow the
+same rule — game: ``Generator(PCG64(seed))``, agent:
+``horde.agents.agent_generator(seed)`` — so two baselines and the neoRL agents
+of one seed play boards dealt from the same stream.  Per step: the joint
+state of the board as it is, an ε-greedy thrust, the game step, and (unless the
+board was dealt dead, status 2, where nothing moved) one Q-learning update
+towards the post-step board, read before a won board is dealt anew — the
+transition neoRL's learners see too.  A won board is then dealt anew and play
+goes on (continuing, as the paper restarts the game).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numba import njit
+
+from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
+from envs.waterworld.params import GameParams
+from experiments.baseline_config import MonoParams
+from experiments.run import RunResult, _check_int8_rewards
+from horde._jit import NO_REFCOUNT, source_salt
+from horde.agents import agent_generator
+from horde.mono import allocate_table, check_resolution, joint_state, mono_action, q_learning_update
+
+
+@njit(cache=True, inline="always")
+def _fill_creeps(creeps, rows):
+    """rows[i] = (x, y, kind) of creep i: the observation's creep block."""
+    for i in range(creeps.shape[0]):
+        rows[i, 0] = creeps[i, CX]
+        rows[i, 1] = creeps[i, CY]
+        rows[i, 2] = creeps[i, CKIND]
+
+
+def _build_loop(salt):
+    # Allocates nothing (every buffer comes in): numba's reference counting off (horde._jit).
+    @njit(cache=True, **NO_REFCOUNT)
+    def mono_loop(kp, player, creeps, game_rng, steps, agent_rng, q, n, ex, ey, epsilon, alpha, gamma,
+                  rows, qbuf, rewards):
+        """Play ``steps`` steps; returns (good, bad, resets, transitions).
+
+        q: float32[N⁶, 4]; alpha, gamma: float32; rows: float64[C, 3] and qbuf:
+        float64[4] scratch; rewards: int8[steps] out.
+        """
+        salt  # cache key (horde._jit)
+        good = 0
+        bad = 0
+        resets = 0
+        transitions = 0
+        for t in range(steps):
+            _fill_creeps(creeps, rows)
+            s_tm1 = joint_state(player[0], player[1], rows, n, ex, ey)
+            a = mono_action(q, s_tm1, epsilon, agent_rng, qbuf)
+            reward, g, b, status = game_step(kp, player, creeps, a, game_rng)
+            if status != DEAD_BOARD:
+                transitions += 1
+                _fill_creeps(creeps, rows)  # s' is the post-step board, before any new deal
+                s_t = joint_state(player[0], player[1], rows, n, ex, ey)
+                q_learning_update(q, s_tm1, a, np.float32(reward), s_t, alpha, gamma)
+            if status != PLAY_ON:
+                resets += 1
+                deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
+            rewards[t] = np.int8(reward)
+            good += g
+            bad += b
+        return good, bad, resets, transitions
+
+    return mono_loop
+
+
+mono_loop = _build_loop(source_salt("horde.mono", "horde.nres", "horde.arbiter", "horde.learners",
+                                    "envs.waterworld.core", "envs.waterworld.params"))
+
+
+def parse_agent(agent: str) -> int:
+    """``"mono-N7"`` -> 7; ValueError naming the name otherwise."""
+    if not isinstance(agent, str) or not agent.startswith("mono-N") or not agent[6:].isdigit():
+        raise ValueError(f"agent {agent!r}: a monolithic learner is named 'mono-N<k>', e.g. 'mono-N7'")
+    return check_resolution(int(agent[6:]))
+
+
+def run(game_params: GameParams, agent: str, params: MonoParams, steps: int, seed: int,
+        keep_table: bool = False) -> RunResult:
+    """One run of ``steps`` steps of ``mono-N<n>`` from a zero table; see the module docstring.
+
+    With ``keep_table`` the result's ``agent`` is the learnt table float32[N⁶, 4].
+    """
+    if not isinstance(game_params, GameParams):
+        raise ValueError(f"game_params must be a GameParams, got {type(game_params).__name__}")
+    n = parse_agent(agent)
+    if not isinstance(params, MonoParams):
+        raise ValueError(f"params must be a MonoParams, got {type(params).__name__}")
+    params.validate()
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise ValueError(f"steps must be an int >= 0, got {steps!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
+    if game_params.noop:
+        raise ValueError("the agents use the four thrusts only: run with noop=False")
+    _check_int8_rewards(game_params)
+    steps = int(steps)
+
+    kp = game_params.kernel_params()
+    game_rng = np.random.Generator(np.random.PCG64(int(seed)))
+    player = np.zeros(4, dtype=np.float64)
+    creeps = np.zeros((game_params.num_creeps, 7), dtype=np.float64)
+    deal_board(kp, player, creeps, game_rng)
+    agent_rng = agent_generator(int(seed))
+    q = allocate_table(n)
+    ex, ey = (float(v) for v in game_params.extent)
+    rows = np.zeros((game_params.num_creeps, 3), dtype=np.float64)
+    qbuf = np.zeros(4, dtype=np.float64)
+    rewards = np.zeros(steps, dtype=np.int8)
+    args = (kp, player, creeps, game_rng)
+    rest = (agent_rng, q, np.int64(n), ex, ey, float(params.epsilon), np.float32(params.alpha),
+            np.float32(params.gamma), rows, qbuf)
+    mono_loop(*args, 0, *rest, rewards)  # zero steps: loads / compiles, draws nothing
+    t0 = time.perf_counter()
+    good, bad, resets, _transitions = mono_loop(*args, steps, *rest, rewards)
+    seconds = time.perf_counter() - t0
+    return RunResult(reward=rewards, good=int(good), bad=int(bad), resets=int(resets), seconds=seconds,
+                     agent=q if keep_table else None)
