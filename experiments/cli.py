@@ -22,6 +22,7 @@ COMMAND_MODULES = [
     "experiments.animate",
     "experiments.pettingzoo_demo",
     "experiments.sweep",
+    "experiments.baseline_report",
 ]
 
 

@@ -195,3 +195,24 @@ def test_sb3_observation_is_scaled_to_about_unit_range():
     assert seen.dtype == np.float32 and np.abs(seen).max() <= 1.0 + 1e-6
     assert np.abs(seen[:, :2]).max() > 0.3  # positions use the range
     assert recorder.t == 500
+
+
+# --------------------------------------------------------------------------- report
+def test_baselines_report_names_settings_and_draws(tmp_path, capsys):
+    from experiments import baseline_report, cli
+
+    cfg = config.build_config("baselines", set_items=tuning_set_items("dqn", "cartpole"))
+    assert baseline_report.setting_of(cfg, "dqn") == "cartpole"
+    assert baseline_report.setting_of(cfg, "ppo") == "default"
+    assert baseline_report.setting_of(config.apply(cfg, {"ppo.n_epochs": 3}), "ppo") == "custom"
+    out = tmp_path / "r"
+    small = dataclasses.replace(CFG, agents=("brownian", "mono-N3"), runs=2, steps=800)
+    for agent in small.agents:
+        store.prepare_dir(out, small)
+        for i in range(2):
+            batch.execute_run(small.run_config(agent), i, run_seed(small.seed, agent, i), out)
+    fig = tmp_path / "f.png"
+    assert cli.main(["baselines-report", str(out), "--figure", str(fig)]) == 0
+    text = capsys.readouterr().out
+    assert "| mono-N3 | alpha=0.3, gamma=0.9, epsilon=0.0 | 2 |" in text and fig.stat().st_size > 10_000
+    assert cli.main(["baselines-report", str(tmp_path / "none")]) == 2
