@@ -311,6 +311,13 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
     validate(cfg)
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers}: must be >= 1")
+    if address is None and any(agent_kind(a) in SB3_AGENTS for a in cfg.agents):
+        from experiments.sb3 import require_sb3
+
+        try:
+            require_sb3()
+        except ImportError as exc:  # before any Ray work or any file
+            raise ValueError(str(exc)) from None
     out = Path(out)
     store.prepare_dir(out, cfg)
     tasks, skipped = plan(cfg, out, checkpoint, min_task_seconds)
@@ -355,13 +362,18 @@ def format_summary(rows: list[dict[str, Any]]) -> str:
 # --------------------------------------------------------------------------- CLI
 RUN_EPILOG = """\
 Results: OUT/<agent>/run_<i>.npz (reward int8 per step, good, bad, resets, seed,
-seconds) and OUT/manifest.json (full config, code version). Re-running the same
+seconds, cpu_seconds) and OUT/manifest.json (full config, code version). Re-running the same
 command resumes: runs already on disk are skipped; more --runs or --agents extend
 the directory; a different configuration (e.g. other --steps) is refused.
 Run i of agent A uses a seed derived from (--seed, A, i) only, so results do not
 depend on --workers, completion order or resuming.
 
 Precedence: preset < --config TOML < --runs/--steps/--agents/--seed < --set.
+
+Baselines (preset `baselines`, docs/baselines.md): mono-N<k> (always installed), dqn
+and ppo (Stable-Baselines3: pip install -e ".[baselines]"). Their fields are groups:
+--set dqn.learning_rate=5e-4, --set ppo.n_steps=512, --set mono.alpha=0.3, or a
+[dqn] table in TOML.
 
 Ray: with no --address a fresh local instance is started (never one found via
 RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):

@@ -3,7 +3,7 @@
 Layout of a results directory OUT::
 
     OUT/manifest.json                 full ExperimentConfig + code version
-    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, ...
+    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, cpu_seconds, ...
     OUT/<agent>/run_<i>.agent.npz     the trained agent (only with --checkpoint; horde.checkpoint)
 
 The idea: a run's file appears all at once or not at all (written to a temp

@@ -161,6 +161,15 @@ def test_baselines_job_through_ray(ray_session, tmp_path):
 SB3_REASON = "Stable-Baselines3 is the optional extra: pip install -e '.[baselines]'"
 
 
+def test_sb3_agents_without_the_extra_fail_before_ray(tmp_path, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "stable_baselines3", None)  # as if not installed
+    monkeypatch.setattr(batch, "init_ray", lambda *a, **k: pytest.fail("Ray started"))
+    cfg = config.build_config("baselines", overrides={"agents": ("dqn",), "runs": 1, "steps": 10})
+    with pytest.raises(ValueError, match=r'pip install -e "\.\[baselines\]"'):
+        batch.run_experiment(cfg, tmp_path / "x", progress=False)
+    assert not (tmp_path / "x").exists()
+
+
 @pytest.mark.parametrize("agent", ["dqn", "ppo"])
 def test_sb3_run_through_the_results_layout(ray_session, tmp_path, agent):
     pytest.importorskip("stable_baselines3", reason=SB3_REASON)
