@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from experiments import batch, store
-from experiments.config import (PRESETS, ExperimentConfig, RunConfig, describe_fields, diff_configs,
+from experiments.config import (PRESETS, ExperimentConfig, RunConfig, apply, describe_fields, diff_configs,
                                 load_toml, parse_set, parse_value, validate)
 
 SWEEP_FILE = "sweep.json"
@@ -162,9 +162,9 @@ def build_base(experiment: str, toml_path: str | Path | None = None,
             if key in d:
                 raise ValueError(f"{key} is both in --grid and in {src}: give it in one place")
     cfg = replace(PRESETS[experiment], **SWEEP_DEFAULTS.get(experiment, {}))
-    cfg = replace(cfg, **from_toml)
+    cfg = apply(cfg, from_toml)  # apply: dotted keys set one field of a group (dqn.gamma)
     cfg = replace(cfg, **{k: v for k, v in (overrides or {}).items() if v is not None})
-    cfg = replace(cfg, **from_set)
+    cfg = apply(cfg, from_set)
     cfg = replace(cfg, scale=cfg.scale.lower())
     return validate(cfg)
 

@@ -225,3 +225,10 @@ def test_baselines_report_names_settings_and_draws(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| mono-N3 | alpha=0.3, gamma=0.9, epsilon=0.0 | 2 |" in text and fig.stat().st_size > 10_000
     assert cli.main(["baselines-report", str(tmp_path / "none")]) == 2
+
+
+def test_sweep_base_takes_dotted_set_items():
+    from experiments import sweep
+
+    base = sweep.build_base("baselines", set_items=["mono.alpha=0.2", "dqn.batch_size=64"])
+    assert (base.mono.alpha, base.dqn.batch_size) == (0.2, 64)
