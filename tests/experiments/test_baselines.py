@@ -155,6 +155,10 @@ def test_baselines_job_through_ray(ray_session, tmp_path):
     assert agent["reward"].shape == (2, 1500) and np.isfinite(agent["cpu_seconds"]).all()
     again = batch.run_experiment(CFG, out, progress=False)
     assert (again.done, again.skipped) == (0, 6)
+    one = tmp_path / "one"  # one run in flight at a time == two
+    batch.run_experiment(CFG, one, workers=1, progress=False, min_task_seconds=0)
+    for a in CFG.agents:
+        assert np.array_equal(store.load_agent(one, a)["reward"], store.load_agent(out, a)["reward"])
 
 
 # --------------------------------------------------------------------------- SB3
