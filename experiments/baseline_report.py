@@ -6,8 +6,9 @@ an SB3 agent is recognised from the manifest's ``dqn`` / ``ppo`` group —
 ``default`` (SB3's defaults), the name of a published tuning of
 :data:`experiments.baseline_config.TUNINGS`, or ``custom``; other agents show
 their own fields.  Columns: runs, total reward per run with its 95% CI,
-CPU-seconds per run (the ``cpu_seconds`` each run file records), and reward per
-CPU-second (mean total / mean CPU time).  The figure draws the accumulated
+GOOD and BAD creeps caught per run (means), CPU-seconds per run (the
+``cpu_seconds`` each run file records), and reward per CPU-second (mean total /
+mean CPU time).  The figure draws the accumulated
 reward of every agent that is not SB3, plus, per SB3 agent, its defaults and
 its best setting, on one axis (and a second panel zoomed on the baselines).
 """
@@ -32,6 +33,8 @@ class Row:
     setting: str
     reward: np.ndarray
     cpu_seconds: np.ndarray
+    good: np.ndarray
+    bad: np.ndarray
 
     @property
     def totals(self) -> np.ndarray:
@@ -68,14 +71,15 @@ def collect(dirs) -> list[Row]:
             if key in rows:
                 continue
             data = store.load_agent(d, agent)
-            rows[key] = Row(agent, key[1], data["reward"], data["cpu_seconds"])
+            rows[key] = Row(agent, key[1], data["reward"], data["cpu_seconds"], data["good"], data["bad"])
     return list(rows.values())
 
 
 def table(rows: list[Row]) -> str:
     """Markdown table of the rows, best mean total first."""
-    lines = ["| agent | setting | runs | total reward [95% CI] | CPU-s per run | reward per CPU-s |",
-             "| --- | --- | ---: | ---: | ---: | ---: |"]
+    lines = ["| agent | setting | runs | total reward [95% CI] | GOOD / BAD caught | CPU-s per run "
+             "| reward per CPU-s |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for r in sorted(rows, key=lambda r: -r.totals.mean()):
         m, lo, hi = mean_ci(r.totals)
         ci = f"{m:.1f} [{lo:.1f}, {hi:.1f}]" if math.isfinite(lo) else f"{m:.1f} (1 run)"
@@ -83,7 +87,8 @@ def table(rows: list[Row]) -> str:
         per = m / cpu if cpu > 0 else math.nan
         cpu_text = f"{cpu:.3g}" if math.isfinite(cpu) else "n/a"
         per_text = f"{per:,.0f}" if math.isfinite(per) and abs(per) >= 10 else f"{per:.3g}"
-        lines.append(f"| {r.agent} | {r.setting} | {len(r.totals)} | {ci} | {cpu_text} | {per_text} |")
+        caught = f"{r.good.mean():.0f} / {r.bad.mean():.0f}"
+        lines.append(f"| {r.agent} | {r.setting} | {len(r.totals)} | {ci} | {caught} | {cpu_text} | {per_text} |")
     return "\n".join(lines)
 
 

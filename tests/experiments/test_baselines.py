@@ -227,7 +227,7 @@ def test_baselines_report_names_settings_and_draws(tmp_path, capsys):
     fig = tmp_path / "f.png"
     assert cli.main(["baselines-report", str(out), "--figure", str(fig)]) == 0
     text = capsys.readouterr().out
-    assert "| mono-N3 | alpha=0.3, gamma=0.9, epsilon=0.0 | 2 |" in text and fig.stat().st_size > 10_000
+    assert "| mono-N3 | alpha=0.3, gamma=0.9, epsilon=0.0 | 2 |" in text and "GOOD / BAD caught" in text and fig.stat().st_size > 10_000
     assert cli.main(["baselines-report", str(tmp_path / "none")]) == 2
 
 
