@@ -40,8 +40,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
-from experiments.config import (PRESETS, ExperimentConfig, RunConfig, build_config, describe_fields,
-                                table_bytes, validate)
+from experiments.config import (PRESETS, SB3_AGENTS, ExperimentConfig, RunConfig, agent_kind, build_config,
+                                describe_fields, table_bytes, validate)
 from experiments.seeds import run_seed
 
 # Memory a worker needs besides the learner tables: interpreter, numpy, numba,
@@ -51,6 +51,8 @@ OBJECT_STORE_BYTES = 256 * 2 ** 20  # tasks return a few numbers: a small store 
 # Retries of a task: worker crashes and OOM kills (max_retries) and, with
 # retry_exceptions, Python errors inside the run too: a couple, then it is reported.
 MAX_RETRIES = 2
+# Memory an SB3 run (torch, its networks, DQN's replay buffer) needs besides the worker.
+SB3_BYTES = 1024 * 2 ** 20
 
 
 # --------------------------------------------------------------------------- one run
@@ -59,15 +61,15 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
     """Run one (agent, run) and write its result file; return small metadata.
 
     Idempotent: if the run is already complete on disk it is not run again
-    (a retried task or a duplicate submission costs nothing).
+    (a retried task or a duplicate submission costs nothing).  The agent's kind
+    picks the loop: neoRL and Brownian motion experiments.run, ``mono-N<n>``
+    experiments.mono_run, ``dqn`` / ``ppo`` experiments.sb3.  ``cpu_seconds`` is
+    the CPU time of the run in this process, kernels compiled or loaded beforehand.
     """
-    from experiments.run import run as fast_run
-
     out_dir = Path(out_dir)
     agent = run_config.agent
     if not store.run_complete(out_dir, agent, run, run_config.steps, checkpoint):
-        result = fast_run(run_config.game_params(), run_config.agent_config(), run_config.steps, seed,
-                          keep_agent=checkpoint)
+        result, cpu_seconds = _run_agent(run_config, seed, checkpoint)
         reward = np.asarray(result.reward)
         if reward.dtype != np.int8:
             reward = reward.astype(np.int8)
@@ -78,10 +80,36 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
             ckpt.save(result.agent, store.agent_path(out_dir, agent, run), overwrite=True)
         store.write_run(out_dir, agent, run, reward=reward, good=int(result.good), bad=int(result.bad),
                         resets=int(result.resets), seed=seed, seconds=float(result.seconds),
-                        frames=int(result.frames))
+                        frames=int(result.frames) if result.frames else None,
+                        cpu_seconds=cpu_seconds)
     d = store.load_run(store.run_path(out_dir, agent, run))
     return {"agent": agent, "run": run, "total": int(d["reward"].sum(dtype=np.int64)),
             "seconds": float(d["seconds"]), "good": int(d["good"]), "bad": int(d["bad"])}
+
+
+def _run_agent(rc: RunConfig, seed: int, checkpoint: bool):
+    """(RunResult, CPU seconds) of one run of ``rc.agent``, dispatched by the agent's kind."""
+    kind = agent_kind(rc.agent)
+    if checkpoint and kind not in ("brownian", "neorl"):
+        raise ValueError(f"--checkpoint saves neoRL agents only, not {rc.agent!r}")
+    if kind in SB3_AGENTS:
+        from experiments import sb3
+
+        result = sb3.run(rc.game_params(), kind, getattr(rc, kind), rc.steps, seed)
+        return result, float(result.cpu_seconds)
+    if kind == "mono":
+        from experiments import mono_run
+
+        mono_run.run(rc.game_params(), rc.agent, rc.mono, 0, seed)  # compiles / loads the loop
+        c0 = time.process_time()
+        result = mono_run.run(rc.game_params(), rc.agent, rc.mono, rc.steps, seed)
+        return result, time.process_time() - c0
+    from experiments.run import run as fast_run
+
+    fast_run(rc.game_params(), rc.agent_config(), 0, seed)  # compiles / loads the loop
+    c0 = time.process_time()
+    result = fast_run(rc.game_params(), rc.agent_config(), rc.steps, seed, keep_agent=checkpoint)
+    return result, time.process_time() - c0
 
 
 def execute_runs(jobs: list[tuple[RunConfig, int, int]], out_dir: str | Path,
@@ -111,13 +139,16 @@ def run_cost(agent: str, steps: int) -> float:
 
     # Fitted on this 2-core machine: N7 0.10 s, N50 0.69 s, N90 3.7 s per 150,000 steps;
     # the (1 + cells / 8000) term is the cache misses of tables beyond the caches.
+    if agent_kind(agent) in SB3_AGENTS:
+        return steps * 1e-3  # about 100-260 s per 150,000 steps here (docs/baselines.md)
     cells = sum(n * n for n in agent_maps(agent))
     return steps * (0.7e-6 + 1.5e-9 * cells * (1.0 + cells / 8000.0))
 
 
 def task_memory(agent: str) -> int:
     """Bytes a task of ``agent`` declares to Ray: learner tables + worker overhead."""
-    return table_bytes(agent) + WORKER_OVERHEAD_BYTES
+    extra = SB3_BYTES if agent_kind(agent) in SB3_AGENTS else 0
+    return table_bytes(agent) + WORKER_OVERHEAD_BYTES + extra
 
 
 def plan(cfg: ExperimentConfig, out: str | Path, checkpoint: bool = False,
@@ -345,6 +376,13 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
     validate(cfg)
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers}: must be >= 1")
+    if address is None and any(agent_kind(a) in SB3_AGENTS for a in cfg.agents):
+        from experiments.sb3 import require_sb3
+
+        try:
+            require_sb3()
+        except ImportError as exc:  # before any Ray work or any file
+            raise ValueError(str(exc)) from None
     out = Path(out)
     # A cluster is joined before anything is written: a bad --address leaves OUT untouched.
     ray, joined = init_ray(workers, address) if address else (None, False)
@@ -395,7 +433,7 @@ def format_summary(rows: list[dict[str, Any]]) -> str:
 # --------------------------------------------------------------------------- CLI
 RUN_EPILOG = """\
 Results: OUT/<agent>/run_<i>.npz (reward int8 per step, good, bad, resets, seed,
-seconds) and OUT/manifest.json (full config, code version). Re-running the same
+seconds, cpu_seconds) and OUT/manifest.json (full config, code version). Re-running the same
 command resumes: runs already on disk are skipped; more --runs or --agents extend
 the directory; a different configuration (e.g. other --steps) is refused.
 Run i of agent A uses a seed derived from (--seed, A, i) only, so results do not
@@ -406,6 +444,11 @@ Precedence: preset < --config TOML < --runs/--steps/--agents/--seed < --set.
 moving-rewards is a grid (every priorities mode, with the rewards swapped at
 swap_rewards_at and without: the control, same seeds) run as one sweep into OUT;
 `horde report OUT` reads it as claim 6 (docs/moving-rewards.md).
+
+Baselines (preset `baselines`, docs/baselines.md): mono-N<k> (always installed), dqn
+and ppo (Stable-Baselines3: pip install -e ".[baselines]"). Their fields are groups:
+--set dqn.learning_rate=5e-4, --set ppo.n_steps=512, --set mono.alpha=0.3, or a
+[dqn] table in TOML.
 
 Ray: with no --address a fresh local instance is started (never one found via
 RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):

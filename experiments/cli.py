@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "experiments.pettingzoo_demo",
     "experiments.sweep",
     "experiments.ablate",
+    "experiments.baseline_report",
 ]
 
 

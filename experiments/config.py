@@ -23,13 +23,18 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+from experiments.baseline_config import GROUPS, DQNParams, MonoParams, PPOParams
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
-# ("N7", "N3+N7v3+N23"); the map grammar is horde.modality's (docs/method.md).
+# ("N7", "N3+N7v3+N23"); the map grammar is horde.modality's (docs/method.md); or a
+# baseline (docs/baselines.md): the monolithic tabular learner "mono-N<n>", SB3's "dqn", "ppo".
+_MONO_RE = re.compile(r"^mono-N[1-9]\d*$")
+SB3_AGENTS = ("dqn", "ppo")
 SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
@@ -90,6 +95,12 @@ class RunParameters:
     """LMS rate of learned priorities, in (0, 1] (docs/moving-rewards.md)."""
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
+    mono: MonoParams = MonoParams()
+    """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""
+    dqn: DQNParams = DQNParams()
+    """Stable-Baselines3 DQN (agent ``dqn``): ``dqn.<field>``, defaults SB3's."""
+    ppo: PPOParams = PPOParams()
+    """Stable-Baselines3 PPO (agent ``ppo``): ``ppo.<field>``, defaults SB3's."""
 
 
 @dataclass(frozen=True)
@@ -102,7 +113,7 @@ class RunConfig(RunParameters):
     """
 
     agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>``, ``O<m>``, ``O<m>v<V>`` or a ``+``-joined set of maps (``N3+N7v3+N23+O11``)."""
+    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>``, ``O<m>``, ``O<m>v<V>``, a ``+``-joined set of maps (``N3+N7v3+N23+O11``), or a baseline ``mono-N<k>``, ``dqn``, ``ppo``."""
     steps: int = 150_000
     """Time steps of the run: decisions, one action each (``frame_skip`` frames each)."""
 
@@ -168,6 +179,9 @@ PRESETS: dict[str, ExperimentConfig] = {
         name="modalities", agents=("N7", "N23", "N3+N7+N23", "N7v3", "N10v3", "N23v3",
                                    "N3+N7v3+N23", "N7v3+N10v3", "O7", "O11", "O21", "O11v3",
                                    "O11v5", "N7+O11", "N3+N7+N23+O11", "N7v3+O11v5")),
+    # Issue 13 (docs/baselines.md): what a user would pick instead, beside the best neoRL agents.
+    "baselines": ExperimentConfig(
+        name="baselines", agents=("brownian", "mono-N7", "dqn", "ppo", "N10", "N3+N7+N23"), runs=20),
     # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run.
     "moving-rewards": ExperimentConfig(
         name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3"), swap_rewards_at=75_000),
@@ -216,6 +230,12 @@ def describe_fields(cls: type = ExperimentConfig) -> str:
         default = f.default
         if isinstance(default, tuple):
             default = ",".join(default)
+        if f.name in GROUPS:  # a group of fields, set as <group>.<field>
+            gdocs = field_docs(GROUPS[f.name])
+            lines.append(f"  {f.name}.*: {docs.get(f.name, '')}")
+            lines.extend(f"    {f.name}.{g.name} ({_type_name(GROUPS[f.name], g)}, default {g.default}): "
+                         f"{gdocs.get(g.name, '')}" for g in fields(GROUPS[f.name]))
+            continue
         lines.append(f"  {f.name} ({_type_name(cls, f)}, default {default}): {docs.get(f.name, '')}")
     return "\n".join(lines)
 
@@ -243,12 +263,39 @@ _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
 
 
+def _group_key(key: str, cls: type) -> tuple[type, str] | None:
+    """``"dqn.learning_rate"`` -> (DQNParams, "learning_rate") when ``cls`` has that group; else None.
+
+    A group named without a field, or a field the group lacks, is a ValueError listing the valid keys.
+    """
+    types = _field_types(cls)
+    head, dot, sub = key.partition(".")
+    gcls = types.get(head)
+    if not (isinstance(gcls, type) and dataclasses.is_dataclass(gcls)):
+        return None
+    valid = ", ".join(f"{head}.{f.name}" for f in fields(gcls))
+    if not dot:
+        raise ValueError(f"{key!r} is a group of fields: set one of {valid}")
+    if sub not in {f.name for f in fields(gcls)}:
+        raise ValueError(f"unknown config key {key!r}; valid keys of {head}: {valid}")
+    return gcls, sub
+
+
 def parse_value(key: str, text: str, cls: type = ExperimentConfig) -> Any:
-    """Parse the string ``text`` for field ``key`` against its declared type (no eval)."""
+    """Parse the string ``text`` for field ``key`` against its declared type (no eval).
+
+    A dotted key ``group.field`` (``dqn.learning_rate``) is parsed against the group's field.
+    """
+    group = _group_key(key, cls)
+    if group is not None:
+        return _parse_scalar(key, _field_types(group[0])[group[1]], text)
     types = _field_types(cls)
     if key not in types:
         raise ValueError(f"unknown config key {key!r}; valid keys: {', '.join(types)}")
-    t = types[key]
+    return _parse_scalar(key, types[key], text)
+
+
+def _parse_scalar(key: str, t: Any, text: str) -> Any:
     s = text.strip()
     if typing.get_origin(t) is tuple:
         return tuple(a.strip() for a in s.split(",") if a.strip())
@@ -279,7 +326,10 @@ def parse_value(key: str, text: str, cls: type = ExperimentConfig) -> Any:
 
 
 def parse_set(items: list[str] | None, cls: type = ExperimentConfig) -> dict[str, Any]:
-    """``["alpha=0.05", "agents=N3,N7"]`` -> ``{"alpha": 0.05, "agents": ("N3", "N7")}``."""
+    """``["alpha=0.05", "agents=N3,N7"]`` -> ``{"alpha": 0.05, "agents": ("N3", "N7")}``.
+
+    Dotted keys stay dotted (``{"dqn.learning_rate": 0.0005}``): apply them with :func:`apply`.
+    """
     out: dict[str, Any] = {}
     for item in items or []:
         key, sep, value = item.partition("=")
@@ -289,21 +339,49 @@ def parse_set(items: list[str] | None, cls: type = ExperimentConfig) -> dict[str
     return out
 
 
+def apply(cfg, overrides: Mapping[str, Any]):
+    """``cfg`` with ``overrides`` replaced; dotted keys replace one field of a group (``dqn.gamma``)."""
+    plain = {k: v for k, v in overrides.items() if "." not in k}
+    cfg = replace(cfg, **plain)
+    for k, v in overrides.items():
+        if "." in k:
+            head, _, sub = k.partition(".")
+            cfg = replace(cfg, **{head: replace(getattr(cfg, head), **{sub: v})})
+    return cfg
+
+
 def _coerce(key: str, value: Any, cls: type = ExperimentConfig) -> Any:
-    """Check a TOML value against the field's declared type (TOML already typed it)."""
+    """Check a TOML value against the field's declared type (TOML already typed it).
+
+    A group (``dqn``) takes a table of its fields (a manifest's nested dict): fields
+    missing from it keep their defaults; a dotted key is checked against the group's field.
+    """
+    group = _group_key(key, cls) if "." in key else None
+    if group is not None:
+        return _coerce_scalar(key, _field_types(group[0])[group[1]], value)
     types = _field_types(cls)
     if key not in types:
         raise ValueError(f"unknown config key {key!r}; valid keys: {', '.join(types)}")
     t = types[key]
+    if isinstance(t, type) and dataclasses.is_dataclass(t):
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{key}={value!r}: expected a table of {key}.<field> values")
+        return t(**{k: _coerce(f"{key}.{k}", v, cls) for k, v in value.items()})
+    return _coerce_scalar(key, t, value)
+
+
+def _coerce_scalar(key: str, t: Any, value: Any) -> Any:
     if typing.get_origin(t) is tuple:
         if isinstance(value, str):
-            return parse_value(key, value, cls)
+            return _parse_scalar(key, t, value)
         if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
             return tuple(value)
         raise ValueError(f"{key}={value!r}: expected a list of strings")
     if _optional_int(t):
-        if value is None or isinstance(value, str):
-            return parse_value(key, "none" if value is None else value, cls)
+        if value is None:
+            return None
+        if isinstance(value, str):
+            return _parse_scalar(key, t, value)
         if isinstance(value, int) and not isinstance(value, bool):
             return value
         raise ValueError(f"{key}={value!r}: expected an integer or \"none\"")
@@ -334,7 +412,13 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"config file {str(p)!r} not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
-    return {k: _coerce(k, v) for k, v in data.items()}
+    flat: dict[str, Any] = {}
+    for k, v in data.items():
+        if k in GROUPS and isinstance(v, Mapping):  # a [dqn] table: its keys, each checked
+            flat.update({f"{k}.{sk}": sv for sk, sv in v.items()})
+        else:
+            flat[k] = v
+    return {k: _coerce(k, v) for k, v in flat.items()}
 
 
 def from_dict(data: Mapping[str, Any]) -> ExperimentConfig:
@@ -350,10 +434,10 @@ def build_config(preset: str, toml_path: str | Path | None = None,
         raise ValueError(f"unknown experiment {preset!r}; choose one of: {', '.join(PRESETS)}")
     cfg = PRESETS[preset]
     if toml_path is not None:
-        cfg = replace(cfg, **load_toml(toml_path))
+        cfg = apply(cfg, load_toml(toml_path))
     if overrides:
-        cfg = replace(cfg, **{k: _coerce(k, v) for k, v in overrides.items() if v is not None})
-    cfg = replace(cfg, **parse_set(set_items))
+        cfg = apply(cfg, {k: _coerce(k, v) for k, v in overrides.items() if v is not None})
+    cfg = apply(cfg, parse_set(set_items))
     cfg = replace(cfg, scale=cfg.scale.lower())
     validate(cfg)
     return cfg
@@ -362,27 +446,43 @@ def build_config(preset: str, toml_path: str | Path | None = None,
 # --------------------------------------------------------------------------- validation
 def validate_agent_name(name: str) -> str:
     """Return ``name`` if it is a valid agent name, else raise ValueError saying what is allowed."""
-    if name == "brownian":
+    if name == "brownian" or name in SB3_AGENTS or (isinstance(name, str) and _MONO_RE.match(name)):
         return name
     if not isinstance(name, str) or not name or name != name.strip():
         raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
-                         "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>' or maps joined by "
-                         "'+' (e.g. 'N3+N7+N23+O11')")
+                         "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>', maps joined by "
+                         "'+' (e.g. 'N3+N7+N23+O11'), or a baseline 'mono-N<k>', 'dqn', 'ppo'")
     from horde.modality import maps_name, parse_maps
 
     try:
         specs = parse_maps(name)
     except ValueError as exc:
-        raise ValueError(f"unknown agent {name!r}: {exc}; or 'brownian'") from None
+        raise ValueError(f"unknown agent {name!r}: {exc}; or 'brownian', or a baseline "
+                         "'mono-N<k>', 'dqn', 'ppo'") from None
     if maps_name(specs) != name:
         raise ValueError(f"agent {name!r}: write it as {maps_name(specs)!r}")
     return name
 
 
-def agent_maps(name: str) -> list[int]:
-    """Resolutions of an agent's maps (``[]`` for Brownian motion)."""
+def agent_kind(name: str) -> str:
+    """Which learner a (valid) agent name runs: ``brownian``, ``neorl``, ``mono``, ``dqn`` or ``ppo``."""
+    if name in ("brownian", *SB3_AGENTS):
+        return name
+    return "mono" if name.startswith("mono-") else "neorl"
+
+
+def mono_resolution(name: str) -> int:
+    """N of a ``mono-N<n>`` agent."""
     validate_agent_name(name)
-    if name == "brownian":
+    if agent_kind(name) != "mono":
+        raise ValueError(f"agent {name!r} is not a monolithic learner 'mono-N<k>'")
+    return int(name[len("mono-N"):])
+
+
+def agent_maps(name: str) -> list[int]:
+    """Resolutions of a neoRL agent's maps (``[]`` for Brownian motion and the baselines)."""
+    validate_agent_name(name)
+    if agent_kind(name) != "neorl":
         return []
     from horde.modality import parse_maps
 
@@ -436,6 +536,8 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     if cfg.noop:
         raise ValueError("noop=True: the agents use the four thrusts only (docs/method.md); "
                          "runs need noop=false")
+    for group in GROUPS:
+        getattr(cfg, group).validate()
     # The game's and the agent's own checks, so nothing fails later inside a worker.
     rc = cfg.run_config(cfg.agents[0])
     try:
@@ -443,6 +545,12 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     except ImportError:  # pragma: no cover - game package absent
         pass
     for a in cfg.agents:
+        if agent_kind(a) == "mono":
+            from horde.mono import check_resolution
+
+            check_resolution(mono_resolution(a))
+        if agent_kind(a) not in ("brownian", "neorl"):
+            continue  # baselines: their groups were checked above
         try:
             replace(rc, agent=a).agent_config()
         except ImportError:  # pragma: no cover - method package absent
@@ -455,7 +563,8 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
     """Fields (outside ``ignore``) whose values differ, as ``"key: old -> new"`` lines.
 
     A field missing on one side reads as its default: results written before the
-    field existed (frame_skip, learn_on, velocity_max) were made with the default.
+    field existed (frame_skip, learn_on, velocity_max, ...) were made with the default; a
+    field group (``mono``, ``dqn``, ``ppo``) missing on one side counts as its defaults.
     """
     out = []
     defaults = {f.name: f.default for f in fields(ExperimentConfig)
@@ -463,7 +572,9 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
     for k in sorted(set(old) | set(new)):
         if k in ignore:
             continue
-        a, b = old.get(k, defaults.get(k, "<missing>")), new.get(k, defaults.get(k, "<missing>"))
+        a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
+        default = dataclasses.asdict(GROUPS[k]()) if k in GROUPS else defaults.get(k, "<missing>")
+        a, b = (default if isinstance(v, str) and v == "<missing>" else v for v in (a, b))
         if isinstance(a, list):
             a = tuple(a)
         if isinstance(b, list):
@@ -474,9 +585,15 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
 
 
 def table_bytes(agent: str) -> int:
-    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32."""
+    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32.
+
+    ``mono-N<n>``: its one table, N⁶ joint states × 4 actions × float32; SB3 agents: none here.
+    """
     validate_agent_name(agent)
-    if agent == "brownian":
+    kind = agent_kind(agent)
+    if kind == "mono":
+        return mono_resolution(agent) ** 6 * 4 * 4
+    if kind != "neorl":
         return 0
     from horde.modality import parse_maps
 

@@ -3,7 +3,7 @@
 Layout of a results directory OUT::
 
     OUT/manifest.json                 full ExperimentConfig + code version
-    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, frames, ...
+    OUT/<agent>/run_<i>.npz           reward int8[steps], good, bad, resets, seed, seconds, frames, cpu_seconds, ...
     OUT/<agent>/run_<i>.agent.npz     the trained agent (only with --checkpoint; horde.checkpoint)
 
 The idea: a run's file appears all at once or not at all (written to a temp
@@ -83,11 +83,13 @@ def atomic_path(final: str | Path, suffix: str = ".npz") -> Iterator[Path]:
 
 
 def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good: int, bad: int,
-              resets: int, seed: int, seconds: float, frames: int | None = None) -> Path:
+              resets: int, seed: int, seconds: float, frames: int | None = None,
+              cpu_seconds: float = float("nan")) -> Path:
     """Write one run's results atomically; returns the final path.
 
     ``frames``: game frames played (steps × frame_skip less early ends); files
     written before it existed lack it (then it is ``steps``: frame_skip was 1).
+    ``cpu_seconds``: CPU time of the run (files written before it existed lack it: NaN).
     """
     reward = np.asarray(reward)
     if reward.dtype != np.int8 or reward.ndim != 1:
@@ -97,7 +99,8 @@ def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good
         with open(tmp, "wb") as fh:
             np.savez_compressed(
                 fh, reward=reward, good=np.int64(good), bad=np.int64(bad), resets=np.int64(resets),
-                seed=np.int64(seed), seconds=np.float64(seconds), run=np.int64(run),
+                seed=np.int64(seed), seconds=np.float64(seconds), cpu_seconds=np.float64(cpu_seconds),
+                run=np.int64(run),
                 agent=np.str_(agent), steps=np.int64(reward.shape[0]),
                 format_version=np.int64(FORMAT_VERSION),
                 **({} if frames is None else {"frames": np.int64(frames)}))
@@ -179,6 +182,7 @@ def load_agent(out: str | Path, agent: str) -> dict[str, np.ndarray]:
     res = {"reward": np.stack([d["reward"] for d in loaded])}
     for k in ("run", "good", "bad", "resets", "seed", "seconds"):
         res[k] = np.array([d[k] for d in loaded])
+    res["cpu_seconds"] = np.array([d.get("cpu_seconds", np.nan) for d in loaded], dtype=np.float64)
     return res
 
 
