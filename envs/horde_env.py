@@ -25,7 +25,10 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from horde.maps import Board, MapArrays, observe_streams
+from numba import njit
+
+from horde._jit import source_salt
+from horde.maps import KERNEL_MODULES, Board, MapArrays, observe_streams
 from horde.modality import as_specs, maps_name
 from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolutions
 from horde.velocity import VELOCITY_MAX
@@ -111,6 +114,25 @@ def _check_maps(maps, resolutions, params: GameParams):
         raise ValueError(f"maps {maps_name(specs)}: {too_fine[0].name} is finer than one pixel "
                          f"per cell (the player's square is {params.extent}); use N <= {top}")
     return specs
+
+
+def _build_observe_step(salt):
+    @njit(cache=True)
+    def observe_step(mi, mf, info, body_t, seen, st_t, kt_t, nst_t, player, eois, st, kt, nst):
+        """After env_step: body_t = the post-move (x, y, vx, vy) from env_step's info; the
+        maps' streams of s' (body_t, the EoIs as seen) and of the body as observed now."""
+        salt  # cache key (horde._jit): recompile when a modality's kernels change
+        body_t[0] = info[0]
+        body_t[1] = info[1]
+        body_t[2] = info[4]
+        body_t[3] = info[5]
+        observe_streams(mi, mf, body_t, seen, st_t, kt_t, nst_t)
+        observe_streams(mi, mf, player, eois, st, kt, nst)
+
+    return observe_step
+
+
+_observe_step = _build_observe_step(source_salt(*KERNEL_MODULES))
 
 
 class WaterWorldHordeEnv(ParallelEnv):
@@ -413,12 +435,12 @@ class WaterWorldHordeEnv(ParallelEnv):
         # observed. Plain calls of the kernels, so no compiled cache here can go stale.
         reward, status = env_step(self._kp, self._player, self._creeps, action, self._rng,
                                   self._continuing, self._obs, self._info, self._seen)
+        # s': the post-move body and the EoIs as the streams see them, before any new deal;
+        # then the body as observed (one compiled call for both: horde.maps.observe_streams)
         body_t = self._body_t
-        body_t[0], body_t[1], body_t[2], body_t[3] = (self._info[0], self._info[1],
-                                                      self._info[4], self._info[5])
-        # s': the post-move body and the EoIs as the streams see them, before any new deal
-        self._observe(body_t, self._st_t, self._kt_t, self._nst_t, self._seen)
-        self._observe(self._player, self._st, self._kt, self._nst)
+        a = self._arrays
+        _observe_step(a.mi, a.mf, self._info, body_t, self._seen, self._st_t, self._kt_t,
+                      self._nst_t, self._player, self._eois, self._st, self._kt, self._nst)
         self._cycles += 1
         if self.params.swap_rewards_at is not None:
             self._kind_rewards = sync_rewards(self.params, self._kp, self._cycles)
@@ -428,13 +450,25 @@ class WaterWorldHordeEnv(ParallelEnv):
 
         # Touch only the maps whose observation (or learner info) changed: rare for coarse maps.
         obs_dict, info_dict = self._obs_dict, self._info_dict
+        learner_obs, cell_obs, streams = self._learner_obs, self._cell_obs, self._streams
+        st, st_t = self._st, self._st_t
         for m in range(len(self.specs)):
-            o = self._learner_obs(m, self._st)
+            if streams[m] == 1:  # one state per map: its shared 0-d array (made on first use)
+                c, c_t = int(st[m, 0]), int(st_t[m, 0])
+                o = cell_obs.get(c)
+                if o is None:
+                    o = learner_obs(m, st)
+                o_t = cell_obs.get(c_t)
+                if o_t is None:
+                    o_t = learner_obs(m, st_t)
+                key = (c_t, transition, board_reset)
+            else:
+                o = learner_obs(m, st)
+                o_t = learner_obs(m, st_t)  # s': post-move, before any new deal
+                key = (self._key(o_t), transition, board_reset)
             if o is not self._cur_obs[m]:
                 self._cur_obs[m] = o
                 obs_dict.update(zip(self._map_agents[m], repeat(o)))
-            o_t = self._learner_obs(m, self._st_t)  # s': post-move, before any new deal
-            key = (self._key(o_t), transition, board_reset)
             if key != self._info_keys[m]:
                 self._info_keys[m] = key
                 info = LearnerInfo(next_cell=self._next_value(o_t), transition=transition,

@@ -178,6 +178,7 @@ class HordePolicy:
         self._qtot = np.zeros(NUM_THRUSTS, dtype=np.float64)
         self._s = None  # each one-stream learner's current observation (its state)
         self._ms = None  # each multi-stream learner's observation: int64[L_multi, C]
+        self._no_ms = np.zeros((0, self._streams), dtype=np.int64)
         self._s_act = None  # the state each learner answers for in act()
         self._a = None  # the thrust the arbiter sent
 
@@ -192,17 +193,20 @@ class HordePolicy:
             return np.zeros((0, self._streams), dtype=np.int64)
         return np.array(values, dtype=np.int64).reshape(len(self._multi), self._streams)
 
-    def _observe(self, observations) -> None:
-        self._s = self._cells(observations)
-        self._ms = self._stream_states(self._get_multi(observations))
-        self._s_act = np.concatenate([self._s, self._ms[:, 0]]) if self._multi else self._s
+    def _observe(self, observations, s=None) -> None:
+        """Each learner's current observation; ``s``: the one-stream learners', if read already."""
+        self._s = self._cells(observations) if s is None else s
+        if self._multi:
+            self._ms = self._stream_states(self._get_multi(observations))
+            self._s_act = np.concatenate([self._s, self._ms[:, 0]])
+        else:
+            self._ms = self._no_ms
+            self._s_act = self._s
 
     def reset(self, observations, infos=None) -> None:
         """Start an episode from the reset observations (the tables are kept)."""
         self._observe(observations)
         self._a = None
-        if infos is not None and ARBITER in infos:
-            self.agent.begin(infos[ARBITER])  # an oracle reads what the game pays
         if infos is not None and ARBITER in infos:
             self.agent.begin(infos[ARBITER])  # an oracle reads what the game pays
 
@@ -240,6 +244,7 @@ class HordePolicy:
         self.agent._learn_priorities(body, rewards[ARBITER])
         learnt = False
         a = self.agent
+        s_next = None
         if self._one:
             learnt = True
             s_next = self._cells(observations)
@@ -273,7 +278,7 @@ class HordePolicy:
             learnt = self._learn_streams(ms_tm1, rewards, infos) or learnt
         if learnt:
             a.steps += 1
-        self._observe(observations)
+        self._observe(observations, s_next)
         self._a = None
         return learnt
 
