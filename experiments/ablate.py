@@ -706,12 +706,7 @@ def cmd_ablate(args: argparse.Namespace) -> int:
             print(f"{r['cause']}: verdicts {' '.join(_mark(v) for v in r['per_decision']['verdicts'])}, "
                   f"moves claims {', '.join(map(str, r['moved'])) or 'none'}")
     print(f"summary: {', '.join(map(str, paths))}")
-    if outcome.failed:
-        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:")
-        for name, err in sorted(outcome.failed.items()):
-            print(f"  {name}: {err}")
-        return 1
-    return 0
+    return batch.failures_exit(outcome)
 
 
 def cmd_ablate_report(args: argparse.Namespace) -> int:

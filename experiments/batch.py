@@ -487,12 +487,18 @@ def report_outcome(outcome: Outcome, cfg: ExperimentConfig, file=None) -> int:
     print(f"{cfg.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
           f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}", file=file)
     print(format_summary(summarize(outcome.out, cfg.agents)), file=file)
-    if outcome.failed:
-        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:", file=file)
-        for name, err in sorted(outcome.failed.items()):
-            print(f"  {name}: {err}", file=file)
-        return 1
-    return 0
+    return failures_exit(outcome, file)
+
+
+def failures_exit(outcome: Outcome, file=None) -> int:
+    """Name the failed runs (if any) and how to retry them; the exit code, 1 if any failed."""
+    if not outcome.failed:
+        return 0
+    file = file or sys.stdout
+    print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:", file=file)
+    for name, err in sorted(outcome.failed.items()):
+        print(f"  {name}: {err}", file=file)
+    return 1
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -24,7 +24,7 @@ from numba import njit
 from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, decide, set_swapped
 from envs.waterworld.params import GameParams
 from experiments.baseline_config import MonoParams
-from experiments.run import RunResult, _check_int8_rewards
+from experiments.run import RunResult, check_run_arguments
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import agent_generator
 from horde.mono import allocate_table, check_resolution, joint_state, mono_action, q_learning_update
@@ -104,14 +104,7 @@ def run(game_params: GameParams, agent: str, params: MonoParams, steps: int, see
     if not isinstance(params, MonoParams):
         raise ValueError(f"params must be a MonoParams, got {type(params).__name__}")
     params.validate()
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
-        raise ValueError(f"steps must be an int >= 0, got {steps!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
-    if game_params.noop:
-        raise ValueError("the agents use the four thrusts only: run with noop=False")
-    _check_int8_rewards(game_params)
-    steps = int(steps)
+    steps = check_run_arguments(game_params, steps, seed)
 
     kp = game_params.kernel_params()
     game_rng = np.random.Generator(np.random.PCG64(int(seed)))

@@ -25,7 +25,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from experiments import store
+from experiments import batch, store
 
 RECOVERY_WINDOW = 5_000
 RECOVERY_FRACTION = 0.9
@@ -205,12 +205,7 @@ def cmd_run(args) -> int:
     rep = build_report([out])
     c6 = next(c for c in rep["claims"] if c["claim"] == 6)
     print(to_markdown({"agents": {}, "claims": [c6], "definitions": {}}).split("\n", 4)[-1])
-    if outcome.failed:
-        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:")
-        for name, err in sorted(outcome.failed.items()):
-            print(f"  {name}: {err}")
-        return 1
-    return 0
+    return batch.failures_exit(outcome)
 
 
 # --------------------------------------------------------------------------- the figure

@@ -149,6 +149,18 @@ def _check_int8_rewards(p: GameParams) -> None:
                          "(frame_skip * num_creeps * |capture reward| + |win|), more than 127")
 
 
+def check_run_arguments(game_params: GameParams, steps, seed) -> int:
+    """The checks every run loop's caller makes (steps, seed, thrusts, int8 rewards); steps as int."""
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise ValueError(f"steps must be an int >= 0, got {steps!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
+    if game_params.noop:
+        raise ValueError("the agents use the four thrusts only: run with noop=False")
+    _check_int8_rewards(game_params)
+    return int(steps)
+
+
 def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
         keep_agent: bool = False) -> RunResult:
     """One run of ``steps`` steps from an agent with no experience; see the module docstring."""
@@ -158,14 +170,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         agent_config = AgentConfig(name=agent_config)
     if not isinstance(agent_config, AgentConfig):
         raise ValueError(f"agent_config must be an AgentConfig, got {type(agent_config).__name__}")
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
-        raise ValueError(f"steps must be an int >= 0, got {steps!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
-    if game_params.noop:
-        raise ValueError("the agents use the four thrusts only: run with noop=False")
-    _check_int8_rewards(game_params)
-    steps = int(steps)
+    steps = check_run_arguments(game_params, steps, seed)
 
     kp = game_params.kernel_params()
     game_rng = np.random.Generator(np.random.PCG64(int(seed)))  # == Gymnasium's reset(seed=seed)

@@ -537,12 +537,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for c in rep["claims"]:
         print(f"claim {c['claim']}: {c['summary']}")
     print(f"summary: {', '.join(map(str, paths))}")
-    if outcome.failed:
-        print(f"FAILED runs ({len(outcome.failed)}), re-run the same command to retry them:")
-        for name, err in sorted(outcome.failed.items()):
-            print(f"  {name}: {err}")
-        return 1
-    return 0
+    return batch.failures_exit(outcome)
 
 
 def cmd_sweep_report(args: argparse.Namespace) -> int:
