@@ -452,9 +452,10 @@ class WaterWorldHordeEnv(ParallelEnv):
         obs_dict, info_dict = self._obs_dict, self._info_dict
         learner_obs, cell_obs, streams = self._learner_obs, self._cell_obs, self._streams
         st, st_t = self._st, self._st_t
+        first, first_t = st[:, 0].tolist(), st_t[:, 0].tolist()
         for m in range(len(self.specs)):
             if streams[m] == 1:  # one state per map: its shared 0-d array (made on first use)
-                c, c_t = int(st[m, 0]), int(st_t[m, 0])
+                c, c_t = first[m], first_t[m]
                 o = cell_obs.get(c)
                 if o is None:
                     o = learner_obs(m, st)
@@ -480,11 +481,12 @@ class WaterWorldHordeEnv(ParallelEnv):
         rewards = self._zero_rewards.copy()
         rewards[ARBITER] = float(reward)
         if transition:  # the body moved: each stream of each map pays the target it is in
-            names, offsets, kt, nst = self.learner_names, self._offsets, self._kt_t, self._nst_t
+            names, offsets = self.learner_names, self._offsets
+            kt, nst = self._kt_t.tolist(), self._nst_t.tolist()
             for m in range(len(self.specs)):
-                for j in range(int(nst[m])):
-                    name = names[offsets[m] + int(kt[m, j])]
-                    rewards[name] += 1.0
+                row, base = kt[m], offsets[m]
+                for j in range(nst[m]):
+                    rewards[names[base + row[j]]] += 1.0
 
         terminated = over and not self._continuing
         truncated = self.max_cycles is not None and self._cycles >= self.max_cycles

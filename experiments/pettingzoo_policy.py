@@ -92,6 +92,10 @@ class HordePolicy:
     ``AgentConfig`` (its maps must be the env's); seed: the run seed (the arbiter draws
     from ``horde.agents.agent_generator(seed)``) or rng.
 
+    The learners of a map with one stream (place cells) share one observation in the env
+    (the body's state in that map, one array object), so the policy reads it once per
+    map; their rewards and infos are read per learner.
+
     Per step: ``actions = policy.act(observations)``, then after ``env.step``:
     ``policy.learn(observations, rewards, infos)``; after ``env.reset``:
     ``policy.reset(observations, infos)``. The priorities (``config.priorities``) learn
@@ -149,6 +153,14 @@ class HordePolicy:
             per_eoi = mod.reads_eois or mod.streams(p.num_creeps) > 1
             (multi if per_eoi else one).append((name, m, k))
         self._one = [name for name, _, _ in one]
+        # The env gives every learner of a one-stream map the same observation (the body's
+        # state in that map, one shared array): read one learner per map and repeat it.
+        maps_one = [m for _, m, _ in one]
+        firsts = [i for i in range(len(one)) if i == 0 or maps_one[i] != maps_one[i - 1]]
+        self._rep_names = [one[i][0] for i in firsts]
+        self._rep_counts = np.diff(np.array(firsts + [len(one)], dtype=np.int64))
+        self._rep_get = itemgetter(*self._rep_names) if len(firsts) > 1 else (
+            (lambda d, _n=self._rep_names[0]: (d[_n],)) if firsts else (lambda d: ()))
         self._multi = [name for name, _, _ in multi]
         self._base, self._num_cells, self._cell = _learner_arrays(a, one)
         # V² of each one-stream learner's map: its target is its state // V² (horde.velocity)
@@ -184,8 +196,12 @@ class HordePolicy:
 
     # -- reading the dicts -------------------------------------------------------
     def _cells(self, observations) -> np.ndarray:
-        """int64[L_one]: each one-stream learner's own observation (its map's state of the body)."""
-        return np.fromiter(self._get(observations), np.int64, len(self._one))
+        """int64[L_one]: each one-stream learner's own observation (its map's state of the body).
+
+        One read per map: the env's learners of a one-stream map share their observation.
+        """
+        reps = np.fromiter(self._rep_get(observations), np.int64, len(self._rep_names))
+        return np.repeat(reps, self._rep_counts)
 
     def _stream_states(self, values) -> np.ndarray:
         """int64[L_multi, C]: the multi-stream learners' own observations (or s')."""
