@@ -47,6 +47,15 @@ def axis_bin(u, extent, n):
 
 
 @njit(cache=True, inline="always")
+def centred_bin(u, half, n):
+    """Interval of a coordinate on a grid centred on 0: ``floor((u + half) / (2 half) * n)``
+    clipped to [0, n-1] — :func:`axis_bin` of ``u + half`` over ``2 half``, the same
+    operations in the same order. The velocity cells and the object-vector cells use it.
+    """
+    return axis_bin(u + half, 2.0 * half, n)
+
+
+@njit(cache=True, inline="always")
 def cell_of(x, y, n, ex, ey):
     """Cell index ``row * n + col`` of position (x, y) in a map of resolution n.
 

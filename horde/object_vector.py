@@ -26,11 +26,10 @@ The kernels read map m's row of the compiled map arrays (``horde.maps``): mf hol
 """
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
 from horde.modality import Modality, register
+from horde.nres import centred_bin
 from horde.place import MF_EX, MF_EY, MF_VMAX, MI_N, MI_V
 from horde.velocity import join
 
@@ -77,12 +76,7 @@ register(ObjectVectorModality())
 @njit(cache=True, inline="always")
 def displacement_axis(d, e, m):
     """``floor((d + E) / (2E) * m)`` clipped to [0, m - 1] (int64): one axis of the grid."""
-    b = math.floor((d + e) / (2.0 * e) * m)
-    if b < 0:
-        return 0
-    if b > m - 1:
-        return m - 1
-    return int(b)
+    return centred_bin(d, e, m)
 
 
 @njit(cache=True, inline="always")

@@ -16,6 +16,8 @@ import math
 
 from numba import njit
 
+from horde.nres import centred_bin
+
 VELOCITY_MAX = 350.0
 """Default ``velocity_max`` (pixels/s); the sweep behind it is in docs/modalities.md."""
 
@@ -23,12 +25,7 @@ VELOCITY_MAX = 350.0
 @njit(cache=True, inline="always")
 def velocity_axis(u, vmax, v):
     """``floor((u + vmax) / (2 vmax) * V)`` clipped to [0, V - 1] (int64)."""
-    b = math.floor((u + vmax) / (2.0 * vmax) * v)
-    if b < 0:
-        return 0
-    if b > v - 1:
-        return v - 1
-    return int(b)
+    return centred_bin(u, vmax, v)
 
 
 @njit(cache=True, inline="always")

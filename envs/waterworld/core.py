@@ -221,16 +221,6 @@ def count_paying(kp, creeps):
 
 
 @njit(cache=True, inline="always")
-def count_good(creeps):
-    """GOOD creeps on the board (by kind, whichever kind pays)."""
-    n = 0
-    for i in range(creeps.shape[0]):
-        if creeps[i, CKIND] > 0.0:
-            n += 1
-    return n
-
-
-@njit(cache=True, inline="always")
 def game_step(kp, player, creeps, action, rng):
     """One step in PLE's order; returns ``(reward, n_good, n_bad, status)``.
 
