@@ -175,6 +175,20 @@ def pairs(data: dict[str, Any]) -> list[tuple[str, str, str]]:
 
 
 # --------------------------------------------------------------------------- the job
+PRIORITY_FREE = ("brownian", "mono", "dqn", "ppo")
+"""Agent kinds (experiments.config.agent_kind) that learn from the reward alone and have no
+priorities: they run once per swap setting, at ``priorities=static``, and the report names
+them ``mono-N7 (static)`` etc."""
+
+
+def agents_at(point) -> list[str]:
+    """The agents of a moving-rewards grid point: every agent at ``static``, the neoRL agents elsewhere."""
+    from experiments.config import agent_kind
+
+    return [a for a in point.cfg.agents
+            if point.cfg.priorities == "static" or agent_kind(a) not in PRIORITY_FREE]
+
+
 def cmd_run(args) -> int:
     """``horde run moving-rewards``: the preset's grid as one sweep, then claim 6's numbers."""
     from experiments import sweep
@@ -193,7 +207,8 @@ def cmd_run(args) -> int:
                       for v in vals)) for k, vals in PRESET_GRIDS[args.experiment]]
     out = Path(args.out or Path("results") / base.name)
     outcome = sweep.run_sweep(base, grid, out, workers=args.workers, address=args.address,
-                              checkpoint=args.checkpoint, progress=not args.no_progress)
+                              checkpoint=args.checkpoint, progress=not args.no_progress,
+                              agents_at=agents_at)
     print(f"{base.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
           f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
     from experiments.report import build_report, to_markdown
@@ -228,6 +243,7 @@ def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: 
     Top row: ``before`` steps before to ``after`` after the swap, bins of ``width`` steps;
     bottom row: the zoom (steps before, after) in bins of ``zoom_width``.
     """
+    from experiments.config import agent_kind
     from experiments.plots import _pyplot
 
     plt = _pyplot()
@@ -251,7 +267,8 @@ def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: 
                             label=f"{mode}, control (no swap)")
             ax.axvline(0, color="k", lw=0.8)
             ax.axhline(0, color="grey", lw=0.5)
-            ax.set_title(a if row == 0 else f"{a}, zoom", fontsize=10)
+            name = f"{a} (no priorities: red is its run)" if agent_kind(a) in PRIORITY_FREE else a
+            ax.set_title(name if row == 0 else f"{a}, zoom", fontsize=10)
             ax.set_xlabel(f"steps from the swap (bins of {w:,})")
             if j == 0:
                 ax.set_ylabel("reward per 1,000 steps")

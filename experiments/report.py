@@ -392,8 +392,9 @@ CLAIM6_FACTOR = 10  # "no retraining": recovery within 1/10 of the time of what 
 RECOVERY_GOAL = 2_000  # the issue's goal for learned priorities (docs/moving-rewards.md)
 RECOVERY_DRAWS = 1000
 BASELINES = ("mono", "dqn", "ppo")
-"""Learners that see only the reward (another issue): added to the moving-rewards preset's agents,
-they appear as ``mono (static)`` etc. and claim 6 compares learned priorities with them."""
+"""Agent kinds (experiments.config.agent_kind) that learn from the reward alone: in the
+moving-rewards experiment they run at ``static`` only (they have no priorities), appear as
+``mono-N7 (static)`` etc., and claim 6 compares learned priorities with them."""
 
 
 def recovery_stats(data: dict[str, AgentData], agent: str, priorities: str) -> dict[str, Any] | None:
@@ -410,7 +411,9 @@ def recovery_stats(data: dict[str, AgentData], agent: str, priorities: str) -> d
             "after": mean_ci(sw.reward[:, s:].mean(axis=1, dtype=np.float64)),
             "after_control": mean_ci(ctl.reward[:, s:].mean(axis=1, dtype=np.float64)),
             "first_window": mean_ci(sw.reward[:, s:first].mean(axis=1, dtype=np.float64)),
-            "first_window_control": mean_ci(ctl.reward[:, s:first].mean(axis=1, dtype=np.float64))}
+            "first_window_control": mean_ci(ctl.reward[:, s:first].mean(axis=1, dtype=np.float64)),
+            "first_window_loss": mean_ci((ctl.reward[:, s:first].mean(axis=1, dtype=np.float64)
+                                          - sw.reward[:, s:first].mean(axis=1, dtype=np.float64)))}
 
 
 def _at_most_verdict(lo: float, hi: float, bound: float) -> str:
@@ -418,6 +421,24 @@ def _at_most_verdict(lo: float, hi: float, bound: float) -> str:
     if not (math.isfinite(lo) or lo == math.inf) or math.isnan(hi):
         return INCONCLUSIVE
     return HOLDS if hi <= bound else NOT_HOLDS if lo > bound else INCONCLUSIVE
+
+
+def _recovery_info(data: dict[str, AgentData], agent: str, priorities: str,
+                   r: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The information rows of one agent and mode: recovery, reward per step after the swap."""
+    from experiments.moving_rewards import RECOVERY_WINDOW, agent_label
+
+    if r is None:
+        return []
+    rows = [{"test": f"(for information) {agent} ({priorities}): recovery (steps)", "estimate": r["recovery"][0],
+             "ci95": list(r["recovery"][1:]), "verdict": "n/a"}]
+    first = min(RECOVERY_WINDOW, data[agent_label(agent, priorities, False)].steps - r["swap"])
+    for key, what in (("first_window", f"first {first:,} steps after the swap"),
+                      ("after", "all steps after the swap")):
+        rows.append({"test": f"(for information) {agent} ({priorities}): reward per step, {what} (control: "
+                             f"{r[key + '_control'][0]:.3g})",
+                     "estimate": r[key][0], "ci95": list(r[key][1:]), "verdict": "n/a"})
+    return rows
 
 
 def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
@@ -430,11 +451,15 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
                  f"for every map set: (a) told the new priorities (oracle), the unretrained learners recover "
                  f"within {RECOVERY_GOAL:,} steps; (b) learned priorities recover in <= 1/{CLAIM6_FACTOR} of "
                  f"the time the same agent with static priorities needs (or that one never recovers); "
-                 f"(c) against a learner that cannot separate prediction from reward (the monolithic "
-                 f"learner; deep-RL baselines): <= 1/{CLAIM6_FACTOR} of its recovery, pending until those "
-                 f"baselines are run")
+                 f"(c) against a learner of the reward alone, which cannot separate prediction from "
+                 f"reward (the monolithic learner mono-N<k>; dqn, ppo when run): learned priorities "
+                 f"recover in <= 1/{CLAIM6_FACTOR} of its time (or it never recovers and they do); "
+                 f"inconclusive if it loses nothing measurable at the swap (the 95% CI of its loss over "
+                 f"the first window, control minus swapped, reaches 0): then it had nothing to retrain")
+    from experiments.config import agent_kind
+
     found = pairs(data)
-    agents = list(dict.fromkeys(a for a, _, _ in found if a not in BASELINES))
+    agents = list(dict.fromkeys(a for a, _, _ in found if agent_kind(a) == "neorl"))
     if not agents:
         return _claim(6, statement, criterion, [], missing=["the moving-rewards sweep, `horde run moving-rewards`"])
     tests, info = [], []
@@ -459,24 +484,17 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
                           "key": f"recovery (learned) <= 1/{CLAIM6_FACTOR} recovery (static)",
                           "estimate": ls, "ci95": [llo, lhi], "verdict": v})
         for p, r in st.items():
-            if r is None:
-                continue
-            info.append({"test": f"(for information) {a} ({p}): recovery (steps)", "estimate": r["recovery"][0],
-                         "ci95": list(r["recovery"][1:]), "verdict": "n/a"})
-            first = min(RECOVERY_WINDOW, data[agent_label(a, p, False)].steps - r["swap"])
-            for key, what in (("first_window", f"first {first:,} steps after the swap"),
-                              ("after", "all steps after the swap")):
-                info.append({"test": f"(for information) {a} ({p}): reward per step, {what} (control: "
-                                     f"{r[key + '_control'][0]:.3g})",
-                             "estimate": r[key][0], "ci95": list(r[key][1:]), "verdict": "n/a"})
+            info += _recovery_info(data, a, p, r)
         if lr is not None:
             _, llo, lhi = lr["recovery"]
             info.append({"test": f"(goal, not the claim) {a} (learned) recovers within {RECOVERY_GOAL:,} steps: "
                                  f"{_at_most_verdict(llo, lhi, RECOVERY_GOAL)}",
                          "estimate": lr["recovery"][0], "ci95": [llo, lhi], "verdict": "n/a"})
-    baselines = [b for b in BASELINES if any(x == b for x, _, _ in found)]
+    baselines = list(dict.fromkeys(x for x, _, _ in found if agent_kind(x) in BASELINES))
     for b in baselines:
-        rb = recovery_stats(data, b, next(p for x, p, _ in found if x == b))
+        pb = next(p for x, p, _ in found if x == b)
+        rb = recovery_stats(data, b, pb)
+        info += _recovery_info(data, b, pb, rb)
         for a in agents:
             lr = recovery_stats(data, a, "learned")
             if rb is None or lr is None:
@@ -485,8 +503,16 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
             bs, blo, bhi = rb["recovery"]
             v = (HOLDS if math.isfinite(lhi) else INCONCLUSIVE) if bs == math.inf else \
                 HOLDS if lhi <= blo / CLAIM6_FACTOR else NOT_HOLDS if llo > bhi / CLAIM6_FACTOR else INCONCLUSIVE
+            # A baseline that loses nothing measurable at the swap had nothing to retrain: its
+            # recovery is noise around its control, and the comparison says nothing.
+            unharmed = not rb["first_window_loss"][1] > 0
+            if unharmed:
+                v = INCONCLUSIVE
+            note = (f"; {b} loses nothing measurable at the swap (reward per step over the first window: "
+                    f"{rb['first_window'][0]:.3g} vs control {rb['first_window_control'][0]:.3g}), "
+                    f"so it had nothing to retrain" if unharmed else "")
             tests.append({"test": f"recovery of {a} (learned) <= 1/{CLAIM6_FACTOR} of {b} "
-                                  f"({'never' if bs == math.inf else f'{bs:,.0f}'})",
+                                  f"({'never' if bs == math.inf else f'{bs:,.0f}'}{note})",
                           "key": f"recovery (learned) <= 1/{CLAIM6_FACTOR} recovery ({b})",
                           "estimate": ls, "ci95": [llo, lhi], "verdict": v})
     if not baselines:

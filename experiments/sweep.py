@@ -30,7 +30,7 @@ import sys
 import time
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from experiments import batch, store
 from experiments.config import (PRESETS, ExperimentConfig, RunConfig, apply, describe_fields, diff_configs,
@@ -272,8 +272,15 @@ def plan(points: Sequence[Point], out: str | Path, checkpoint: bool = False,
 
 def run_sweep(base: ExperimentConfig, grid: Grid, out: str | Path, *, workers: int | None = None,
               address: str | None = None, checkpoint: bool = False, progress: bool = True,
-              min_task_seconds: float = 0.5, file=None) -> batch.Outcome:
+              min_task_seconds: float = 0.5, file=None,
+              agents_at: Callable[[Point], Sequence[str]] | None = None) -> batch.Outcome:
     """Run every missing run of every grid point into OUT as one Ray job; see the module docstring.
+
+    ``agents_at(point)``, if given, says which of the base's agents run at a
+    point (default: all of them); a point left with none is not run.  The
+    moving-rewards job uses it to run a learner that has no priorities
+    (``mono-N<k>``, ``dqn``, ``ppo``) once per swap setting, not once per
+    priorities mode.
 
     All checks (grid, configs, OUT's sweep.json and manifests) happen before
     Ray starts.  Never raises for a failed run: failures are named in the
@@ -285,6 +292,9 @@ def run_sweep(base: ExperimentConfig, grid: Grid, out: str | Path, *, workers: i
         raise ValueError(f"--workers={workers}: must be >= 1")
     out = Path(out)
     points = grid_points(validate(base), grid)
+    if agents_at is not None:
+        points = [Point(p.values, validate(replace(p.cfg, agents=tuple(a))))
+                  for p in points if (a := [x for x in p.cfg.agents if x in set(agents_at(p))])]
     sweep = plan_sweep_file(out, base, grid, points)
     # A cluster is joined before anything is written: a bad --address leaves OUT untouched.
     ray, joined = batch.init_ray(workers, address) if address else (None, False)

@@ -35,3 +35,27 @@ def test_moving_rewards_refuses_priorities_and_a_swap_outside_the_run(tmp_path, 
     assert main(["run", "moving-rewards", "--steps", "1000", "--out", str(tmp_path / "b")]) == 2
     assert "swap_rewards_at=75000 must be a step inside the run" in capsys.readouterr().err
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_a_learner_without_priorities_runs_once_per_swap_setting(ray_session, tmp_path, capsys):
+    """mono-N7 has no priorities: it runs at priorities=static only, and claim 6 compares N7 with it."""
+    out = tmp_path / "mr"
+    rc = main(["run", "moving-rewards", "--runs", "2", "--steps", "2400", "--agents", "N7,mono-N7",
+               "--set", "swap_rewards_at=1200", "--out", str(out), "--no-progress", "--workers", "2"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    for p in ("static", "oracle", "learned"):
+        for s in ("1200", "None"):
+            have = sorted(d.name for d in (out / f"priorities={p},swap_rewards_at={s}").iterdir() if d.is_dir())
+            assert have == (["N7", "mono-N7"] if p == "static" else ["N7"]), (p, s, have)
+    data = load_results([out])
+    assert {"mono-N7 (static)", "mono-N7 (static, control)"} <= set(data)
+    assert not any(n.startswith("mono-N7 (oracle") or n.startswith("mono-N7 (learned") for n in data)
+    mono, ctl = data["mono-N7 (static)"], data["mono-N7 (static, control)"]
+    assert np.array_equal(mono.reward[:, :1200], ctl.reward[:, :1200])  # same seeds up to the swap
+    assert main(["report", str(out), "--format", "json", "-o", str(tmp_path / "r.json")]) == 0
+    c6 = json.loads((tmp_path / "r.json").read_text())["claims"][5]
+    names = [t["test"] for t in c6["tests"]]
+    assert any(t.startswith("recovery of N7 (learned) <= 1/10 of mono-N7") for t in names), names
+    assert not any(t.startswith("recovery of mono-N7") for t in names)  # a baseline, not a claim's agent
+    assert not any("pending" in t for t in names)
