@@ -284,12 +284,14 @@ class HordePolicy:
                 c_t = np.fromiter(self._get(rewards), np.float32, len(self._one))
                 if transitions is None or transitions.all():
                     learn_learners(a.q, self._base, self._num_cells, self._cell, s_tm1,
-                                   self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate)
+                                   self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate,
+                                   a.arrays.flush_subnormals)
                 else:
                     keep = np.flatnonzero(transitions)
                     learn_learners(a.q, self._base[keep], self._num_cells[keep],
                                    self._cell[keep], s_tm1[keep], self._a, s_t[keep], c_t[keep],
-                                   a.alpha32, a.gamma32, a.config.terminate)
+                                   a.alpha32, a.gamma32, a.config.terminate,
+                                   a.arrays.flush_subnormals)
         if self._multi:
             learnt = self._learn_streams(ms_tm1, rewards, infos) or learnt
         if learnt:
@@ -328,7 +330,8 @@ class HordePolicy:
         learn_learners(a.q, self._m_base[idx], self._m_num_cells[idx], self._m_cell[idx],
                        np.ascontiguousarray(ms_tm1[idx, j]), self._a,
                        np.ascontiguousarray(ms_t[idx, j]), hit[idx, j].astype(np.float32),
-                       a.alpha32, a.gamma32, a.config.terminate)
+                       a.alpha32, a.gamma32, a.config.terminate,
+                       a.arrays.flush_subnormals)
         return True
 
     @property

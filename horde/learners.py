@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from horde._jit import source_salt
+from horde.fpmode import flush_begin, flush_begin_if, flush_end
 from horde.maps import KERNEL_MODULES, MI_K, MI_QOFF, observe_streams
 
 NUM_THRUSTS = 4  # up, left, right, down; the neoRL agent never uses NOOP (paper)
@@ -143,51 +144,68 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, termina
         q[w + k] = ovf_update(q[w + k], y[k], alpha)
 
 
-@njit(cache=True, inline="always")
-def learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
-                  only_on_change=False):
-    """Update every learner of every map from the step's streams (one body transition).
+def _build_stream_learners(salt):
+    """learn_streams and learn_learners, their numba cache keyed to horde.fpmode and horde.place."""
 
-    q: float32[total] flat tables; mi: int64[M, 6] the compiled map arrays
-    (horde.maps); st_tm1, st_t: int64[M, J] each stream's state before / after;
-    kt_tm1, kt_t: int64[M, J] the target each stream is in before / after the step;
-    nst: int64[M] streams per map (1 for place maps); a_tm1: int64 thrust; alpha,
-    gamma: float32; terminate: bool; y: float32[>= max K] scratch. Streams in order,
-    each update reading the table as the previous one left it. only_on_change: bool,
-    ``learn_on="cell_change"`` (an event-driven learner): a stream whose target cell
-    did not change (a place map: the body stayed in its cell, whatever its velocity)
-    teaches nothing.
-    """
-    for m in range(mi.shape[0]):
-        base = mi[m, MI_QOFF]
-        k = mi[m, MI_K]
-        for j in range(nst[m]):
-            if only_on_change and kt_tm1[m, j] == kt_t[m, j]:
-                continue
-            update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], alpha, gamma,
-                       terminate, y)
+    @njit(cache=True, inline="always")
+    def learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
+                      only_on_change=False):
+        """Update every learner of every map from the step's streams (one body transition).
+
+        q: float32[total] flat tables; mi: int64[M, 7] the compiled map arrays
+        (horde.maps); st_tm1, st_t: int64[M, J] each stream's state before / after;
+        kt_tm1, kt_t: int64[M, J] the target each stream is in before / after the step;
+        nst: int64[M] streams per map (1 for place maps); a_tm1: int64 thrust; alpha,
+        gamma: float32; terminate: bool; y: float32[>= max K] scratch. Streams in order,
+        each update reading the table as the previous one left it. only_on_change: bool,
+        ``learn_on="cell_change"`` (an event-driven learner): a stream whose target cell
+        did not change (a place map: the body stayed in its cell, whatever its velocity)
+        teaches nothing. If a map's modality asks (``mi``'s flush column), the updates run
+        with subnormals flushed to zero (horde.fpmode).
+        """
+        salt  # cache key (horde._jit)
+        mode = flush_begin(mi)
+        for m in range(mi.shape[0]):
+            base = mi[m, MI_QOFF]
+            k = mi[m, MI_K]
+            for j in range(nst[m]):
+                if only_on_change and kt_tm1[m, j] == kt_t[m, j]:
+                    continue
+                update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], alpha, gamma,
+                           terminate, y)
+        flush_end(mode)
+
+    @njit(cache=True, inline="always")
+    def learn_learners(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamma, terminate,
+                       flush=False):
+        """Update L learners, each from its own transition and cumulant (the GVF form).
+
+        For callers that hold one cumulant per learner, such as a PettingZoo policy reading
+        each learner's reward from the env's dict. q: float32[total] flat tables; for
+        learner i: base[i] (int64) where its map's table ``Q[s, a, k]`` starts,
+        num_cells[i] = K = N², cell[i] = its k; s_tm1[i], s_t[i]: int64 its cells before /
+        after; a_tm1: int64 the body's thrust; c_t: float32[L] the cumulants; alpha,
+        gamma: float32; terminate: bool; flush: bool, subnormals flushed to zero as
+        :func:`learn_streams` does for the agent's maps (``MapArrays.flush_subnormals``).
+        The same ``ovf_target`` / ``ovf_update`` as :func:`update_map`, so place-cell
+        cumulants ``c = [k == s_t]`` give its bits.
+        """
+        salt  # cache key (horde._jit)
+        mode = flush_begin_if(flush)
+        for i in range(base.shape[0]):
+            K = num_cells[i]
+            k = cell[i]
+            r = base[i] + s_t[i] * NUM_THRUSTS * K + k
+            m = max(max(q[r], q[r + K]), max(q[r + 2 * K], q[r + 3 * K]))
+            y = ovf_target(c_t[i], m, gamma, terminate)
+            w = base[i] + (s_tm1[i] * NUM_THRUSTS + a_tm1) * K + k
+            q[w] = ovf_update(q[w], y, alpha)
+        flush_end(mode)
+
+    return learn_streams, learn_learners
 
 
-@njit(cache=True, inline="always")
-def learn_learners(q, base, num_cells, cell, s_tm1, a_tm1, s_t, c_t, alpha, gamma, terminate):
-    """Update L learners, each from its own transition and cumulant (the GVF form).
-
-    For callers that hold one cumulant per learner, such as a PettingZoo policy reading
-    each learner's reward from the env's dict. q: float32[total] flat tables; for
-    learner i: base[i] (int64) where its map's table ``Q[s, a, k]`` starts,
-    num_cells[i] = K = N², cell[i] = its k; s_tm1[i], s_t[i]: int64 its cells before /
-    after; a_tm1: int64 the body's thrust; c_t: float32[L] the cumulants; alpha,
-    gamma: float32; terminate: bool. The same ``ovf_target`` / ``ovf_update`` as
-    :func:`update_map`, so place-cell cumulants ``c = [k == s_t]`` give its bits.
-    """
-    for i in range(base.shape[0]):
-        K = num_cells[i]
-        k = cell[i]
-        r = base[i] + s_t[i] * NUM_THRUSTS * K + k
-        m = max(max(q[r], q[r + K]), max(q[r + 2 * K], q[r + 3 * K]))
-        y = ovf_target(c_t[i], m, gamma, terminate)
-        w = base[i] + (s_tm1[i] * NUM_THRUSTS + a_tm1) * K + k
-        q[w] = ovf_update(q[w], y, alpha)
+learn_streams, learn_learners = _build_stream_learners(source_salt("horde.fpmode", "horde.place"))
 
 
 def _build_learn_from_body(salt):

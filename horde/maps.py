@@ -15,8 +15,9 @@ each of the two dispatchers below, and nothing in the loops that call them.
 
 Compiled map arrays (one row per map, built by :class:`MapArrays`):
 
-``mi: int64[M, 6]``  kind, n (resolution), V (velocity cells per axis), K (targets),
-                     S (states), qoff (where its table starts in the flat buffer)
+``mi: int64[M, 7]``  kind, n (resolution), V (velocity cells per axis), K (targets),
+                     S (states), qoff (where its table starts in the flat buffer),
+                     flush (1: the agent's learners flush subnormals, ``horde.fpmode``)
 ``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0), object-vector
                      cells (E_x, E_y, vmax, 0) (``horde.object_vector``)
 
@@ -31,16 +32,16 @@ from numba import njit
 
 from horde._jit import source_salt
 from horde.modality import MapSpec, as_specs
-from horde.place import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_K, MI_KIND, MI_N, MI_QOFF, MI_S,
-                         MI_V, PLACE, place_readout, place_streams)
+from horde.place import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_FLUSH, MI_K, MI_KIND, MI_N, MI_QOFF,
+                         MI_S, MI_V, PLACE, place_readout, place_streams)
 from horde.object_vector import OBJECT_VECTOR, ov_readout, ov_streams
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
-__all__ = ["MI_KIND", "MI_N", "MI_V", "MI_K", "MI_S", "MI_QOFF", "MF_EX", "MF_EY", "MF_VMAX",
+__all__ = ["MI_KIND", "MI_N", "MI_V", "MI_K", "MI_S", "MI_QOFF", "MI_FLUSH", "MF_EX", "MF_EY", "MF_VMAX",
            "MF_AUX", "KERNEL_MODULES", "Board", "MapArrays", "observe_streams", "observe_eois"]
 
 KERNEL_MODULES = ("horde.nres", "horde.velocity", "horde.place", "horde.object_vector",
-                  "horde.maps")
+                  "horde.fpmode", "horde.maps")
 """The files whose compiled code the dispatchers inline: the cache key of every kernel
 that calls them (``horde._jit``). A new modality adds its module here."""
 
@@ -108,18 +109,21 @@ class MapArrays:
         self.specs: tuple[MapSpec, ...] = as_specs(specs)
         self.board = board
         m = len(self.specs)
-        self.mi = np.zeros((m, 6), dtype=np.int64)
+        self.mi = np.zeros((m, 7), dtype=np.int64)
         self.mf = np.zeros((m, 4), dtype=np.float64)
         self.qoff = np.zeros(m + 1, dtype=np.int64)
         for i, s in enumerate(self.specs):
             self.qoff[i + 1] = self.qoff[i] + s.table_floats
-            self.mi[i] = (s.modality.kind, s.n, s.v, s.num_targets, s.num_states, self.qoff[i])
+            self.mi[i] = (s.modality.kind, s.n, s.v, s.num_targets, s.num_states, self.qoff[i],
+                          int(s.modality.flush_subnormals))
             self.mf[i] = s.modality.kernel_params(s, board)
         self.num_eois = int(num_eois)
         self.max_streams = max(s.modality.streams(self.num_eois) for s in self.specs)
         self.max_targets = max(s.num_targets for s in self.specs)
         self.reads_eois = any(s.modality.reads_eois for s in self.specs)
         """Whether a map's streams read the EoIs after the step (then the doors pass them)."""
+        self.flush_subnormals = any(s.modality.flush_subnormals for s in self.specs)
+        """Whether the learners update with subnormals flushed to zero (``horde.fpmode``)."""
 
     @property
     def total_floats(self) -> int:

@@ -48,6 +48,9 @@ class Modality:
     example: str = ""
     reads_eois: bool = False
     """Whether its streams read the EoIs after the step (the game tracks them: ``envs.waterworld.core.decide``)."""
+    flush_subnormals: bool = False
+    """Whether the learners of an agent with a map of this kind update with subnormal floats
+    flushed to zero (``horde.fpmode``: for speed; results then differ in values below 1e-38)."""
 
     def check_resolution(self, n: int, name: str) -> None:
         """Raise ValueError if ``n`` is not a resolution this modality allows."""

@@ -44,6 +44,9 @@ class ObjectVectorModality(Modality):
     example = "O11"
     reads_eois = True
     """Its streams read the EoIs after the step (where a caught creep was caught)."""
+    flush_subnormals = True
+    """Its arbiter often pins the body to a wall, where learner values decay into subnormal
+    floats, each update of which costs a microcode assist (``horde.fpmode``)."""
 
     def check_resolution(self, n: int, name: str) -> None:
         if n < 3 or n % 2 == 0:

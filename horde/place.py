@@ -18,7 +18,7 @@ from horde.velocity import join
 
 # Columns of the compiled map arrays (horde.maps documents them); repeated here as
 # literals would hide a mismatch, so they are imported by name in horde.maps from here.
-MI_KIND, MI_N, MI_V, MI_K, MI_S, MI_QOFF = range(6)
+MI_KIND, MI_N, MI_V, MI_K, MI_S, MI_QOFF, MI_FLUSH = range(7)
 MF_EX, MF_EY, MF_VMAX, MF_AUX = range(4)
 
 PLACE = 0
