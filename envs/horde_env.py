@@ -122,10 +122,8 @@ def _build_observe_step(salt):
         """After env_step: body_t = the post-move (x, y, vx, vy) from env_step's info; the
         maps' streams of s' (body_t, the EoIs as seen) and of the body as observed now."""
         salt  # cache key (horde._jit): recompile when a modality's kernels change
-        body_t[0] = info[0]
-        body_t[1] = info[1]
-        body_t[2] = info[4]
-        body_t[3] = info[5]
+        for j in range(4):
+            body_t[j] = info[j]
         observe_streams(mi, mf, body_t, seen, st_t, kt_t, nst_t)
         observe_streams(mi, mf, player, eois, st, kt, nst)
 
@@ -500,7 +498,7 @@ class WaterWorldHordeEnv(ParallelEnv):
             truncations = self._all_false.copy()
 
         infos = info_dict.copy()
-        infos[ARBITER] = {"captured_good": int(self._info[2]), "captured_bad": int(self._info[3]),
+        infos[ARBITER] = {"captured_good": int(self._info[4]), "captured_bad": int(self._info[5]),
                           "board_reset": board_reset, "transition": transition,
                           "player_before_reset": body_t.copy(),
                           "eois_before_reset": self._seen[:, :2].copy(),

@@ -360,21 +360,19 @@ def write_observation(player, creeps, out):
 def env_decide(kp, player, creeps, action, rng, continuing, out_obs, out_info, out_seen):
     """One decision of the API door (``decide``), in a single compiled call.
 
-    ``out_info`` (float64[6]) receives the post-move player x, y (the transition's
-    s', read after the decision's last frame, before any new deal), n_good, n_bad,
-    and the post-move vx, vy; ``out_seen`` (float64[C, 3]) the creeps after the
+    ``out_info`` (float64[6]) receives the post-move player x, y, vx, vy (the
+    transition's s', read after the decision's last frame, before any new deal), then
+    n_good, n_bad; ``out_seen`` (float64[C, 3]) the creeps after the
     decision as streams see them (``decide`` with tracking: a caught creep where it
     was caught). With ``continuing`` the board is dealt anew after a win or a dead
     board; otherwise it is left as it ended. Returns ``(reward, status, frames)``.
     """
     reward, n_good, n_bad, status, frames = decide(kp, player, creeps, action, rng, out_seen,
                                                    True)
-    out_info[0] = player[0]
-    out_info[1] = player[1]
-    out_info[2] = n_good
-    out_info[3] = n_bad
-    out_info[4] = player[2]
-    out_info[5] = player[3]
+    for j in range(4):
+        out_info[j] = player[j]
+    out_info[4] = n_good
+    out_info[5] = n_bad
     if continuing and status != PLAY_ON:
         deal_board(kp, player, creeps, rng)
     write_observation(player, creeps, out_obs)

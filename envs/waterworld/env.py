@@ -18,7 +18,7 @@ from .params import GameParams
 from .render import BoardView, draw_board
 from .state import WaterWorldState
 
-_BODY_AFTER = [0, 1, 4, 5]  # env_step's out_info: post-move x, y, (n_good, n_bad,) vx, vy
+_BODY_AFTER = 4  # env_decide's out_info: post-move x, y, vx, vy, then n_good, n_bad
 
 
 class Ending(str, enum.Enum):
@@ -172,7 +172,7 @@ class WaterWorldEnv(gym.Env):
         reward, status, frames = env_decide(self._kp, state.player, state.creeps, int(action),
                                             self.np_random, self._continuing, self._obs,
                                             self._info, self._seen)
-        g, b = int(self._info[2]), int(self._info[3])
+        g, b = int(self._info[4]), int(self._info[5])
         state.steps += 1
         if self.params.swap_rewards_at is not None:
             self._kind_rewards = sync_rewards(self.params, self._kp, state.steps)
@@ -185,7 +185,7 @@ class WaterWorldEnv(gym.Env):
         self._over = terminated
         info = {"captured_good": g, "captured_bad": b, "board_reset": reset and self._continuing,
                 "transition": status != DEAD_BOARD,
-                "player_before_reset": self._info[_BODY_AFTER], "frames": int(frames),
+                "player_before_reset": self._info[:_BODY_AFTER].copy(), "frames": int(frames),
                 "eois_before_reset": self._seen[:, :2].copy(),
                 "kind_rewards": self._kind_rewards}
         if self.render_mode == "human":
