@@ -10,7 +10,7 @@ in every map (``horde.nres.cells_of``, the learners' own lookup); the dicts of
 ~600 entries around it are built by copying prepared dicts and touching only what
 changed, so the API costs microseconds, not a loop over learners. No rule is written
 here. The learners' Q-tables are not the env's business: a policy (for instance
-``experiments.pettingzoo_policy.HordePolicy``) holds them.
+``experiments.jobs.pettingzoo_policy.HordePolicy``) holds them.
 """
 from __future__ import annotations
 

@@ -173,7 +173,7 @@ def group_fields(cls: type) -> tuple[str, ...]:
 # nothing else. The zoo runs PPO on n_envs parallel copies; here is one continuing game, so
 # its rollout n_envs x n_steps becomes n_steps (the update sees as many transitions).
 # The zoo's `normalize: true` (VecNormalize of observations and rewards) is not carried over:
-# every setting sees the same scaled observation (experiments.sb3) and the game's own reward.
+# every setting sees the same scaled observation (experiments.jobs.sb3) and the game's own reward.
 TUNINGS: dict[str, dict[str, dict[str, object]]] = {
     "dqn": {
         "default": {},

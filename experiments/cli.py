@@ -12,18 +12,18 @@ import sys
 
 # Modules that provide sub-commands, in the order `horde --help` lists them.
 COMMAND_MODULES = [
-    "experiments.batch",
-    "experiments.reproduce",
-    "experiments.plots",
-    "experiments.report",
-    "experiments.bench",
-    "experiments.play",
-    "experiments.inspection",
-    "experiments.animate",
-    "experiments.pettingzoo_demo",
-    "experiments.sweep",
-    "experiments.ablate",
-    "experiments.baseline_report",
+    "experiments.jobs.batch",
+    "experiments.jobs.reproduce",
+    "experiments.views.plots",
+    "experiments.analysis.report",
+    "experiments.jobs.bench",
+    "experiments.views.play",
+    "experiments.views.inspection",
+    "experiments.views.animate",
+    "experiments.jobs.pettingzoo_demo",
+    "experiments.jobs.sweep",
+    "experiments.jobs.ablate",
+    "experiments.analysis.baseline_report",
 ]
 
 

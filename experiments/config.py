@@ -186,10 +186,10 @@ PRESETS: dict[str, ExperimentConfig] = {
     "moving-rewards": ExperimentConfig(
         name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3", "mono-N7"), swap_rewards_at=75_000),
 }
-# Presets that are a grid of experiments (experiments.moving_rewards runs them as a sweep):
+# Presets that are a grid of experiments (experiments.jobs.moving_rewards runs them as a sweep):
 # every priorities mode, with the swap and without it (the control, same seeds). Learners of
 # the reward alone (mono-N<k>, dqn, ppo: no priorities) run at priorities=static only
-# (experiments.moving_rewards.agents_at); `--agents ...,dqn,ppo` adds the deep-RL baselines.
+# (experiments.jobs.moving_rewards.agents_at); `--agents ...,dqn,ppo` adds the deep-RL baselines.
 PRESET_GRIDS: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {
     "moving-rewards": (("priorities", PRIORITIES), ("swap_rewards_at", (75_000, None))),
 }

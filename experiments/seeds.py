@@ -6,7 +6,7 @@ which runs finish, or whether the run was resumed — so a results directory is
 the same file for file however it was produced.  The agent name enters as its
 CRC-32 (``zlib.crc32``, stable across processes, unlike ``hash()``), the run
 index as the spawn key, so runs and agents get independent, non-overlapping
-streams.  The integer returned is what ``experiments.run.run(..., seed)`` takes
+streams.  The integer returned is what ``experiments.jobs.run.run(..., seed)`` takes
 (docs/contracts.md, "Seeds across doors").
 """
 from __future__ import annotations

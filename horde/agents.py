@@ -4,7 +4,7 @@ An agent is a small set of arrays (the flat float32 tables, the maps'
 resolutions and offsets, scratch buffers) plus the compiled kernels of
 horde.learners and horde.arbiter.  The API door, ``act(observation)`` and
 ``learn(observation, action, next_observation, info)``, calls exactly the
-kernels the fast loop of experiments.run calls, with the agent's own
+kernels the fast loop of experiments.jobs.run calls, with the agent's own
 generator, so both doors take the same decisions from the same draws.
 Agents are named ``brownian``, a map ``N<k>`` (place cells), ``N<k>v<V>`` (place
 x velocity cells), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, horde.object_vector)

@@ -82,7 +82,7 @@ def board_radius(extent) -> float:
     """The creeps' radius r of the board whose player square is ``extent``: the game's rule.
 
     r = round(0.047 W) depends on W only (PLE), so W is the smallest width with
-    W - 2r >= ex (``GameParams.extent``), as ``experiments.inspection.board_size`` finds it.
+    W - 2r >= ex (``GameParams.extent``), as ``experiments.views.inspection.board_size`` finds it.
     """
     from envs.waterworld.params import GameParams
 

@@ -10,9 +10,9 @@ from envs.waterworld import core
 from envs.waterworld.core import ACTION_RIGHT, BAD, CKIND, DEAD_BOARD, GOOD, PLAY_ON, WON, game_step
 from envs.waterworld.env import WaterWorldEnv
 from experiments import config as xconfig
-from experiments.moving_rewards import NEVER, agent_label, parse_label, recovery, recovery_ci
-from experiments.pettingzoo_policy import HordePolicy, play
-from experiments.run import run
+from experiments.jobs.moving_rewards import NEVER, agent_label, parse_label, recovery, recovery_ci
+from experiments.jobs.pettingzoo_policy import HordePolicy, play
+from experiments.jobs.run import run
 from horde import arbiter, checkpoint
 from horde.agents import AgentConfig, NeoRLAgent, make_agent
 

@@ -4,8 +4,8 @@ import pytest
 
 from envs.horde_env import ARBITER, WaterWorldHordeEnv
 from envs.waterworld import GameParams
-from experiments.pettingzoo_policy import HordePolicy, play
-from experiments.run import run
+from experiments.jobs.pettingzoo_policy import HordePolicy, play
+from experiments.jobs.run import run
 from horde.agents import AgentConfig
 from horde.learners import allocate_tables, learn_learners, table_offsets, update_map
 
@@ -109,7 +109,7 @@ def test_policy_refuses_other_maps_and_noop():
 
 
 def test_demo_and_bench_smoke(capsys):
-    from experiments import pettingzoo_demo
+    from experiments.jobs import pettingzoo_demo
     from experiments.cli import main
 
     r = pettingzoo_demo.demo("N3+N7", steps=300, seed=1, check=True, progress=False)
@@ -123,7 +123,7 @@ def test_demo_and_bench_smoke(capsys):
 
 
 def test_policy_kernels_are_keyed_to_the_horde_files_they_inline():
-    from experiments import pettingzoo_policy
+    from experiments.jobs import pettingzoo_policy
     from horde._jit import source_salt
     from horde.maps import KERNEL_MODULES
 
@@ -134,7 +134,7 @@ def test_policy_kernels_are_keyed_to_the_horde_files_they_inline():
 
 def test_bench_env_lasts_as_long_as_the_benchmark(monkeypatch):
     # The env's default max_cycles (150,000) once truncated `horde bench --steps 5000000`.
-    from experiments import pettingzoo_demo
+    from experiments.jobs import pettingzoo_demo
 
     made = []
     real = pettingzoo_demo._make

@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from experiments import ablate, batch, store
-from experiments.ablate import Cause, parse_cause
+from experiments import store
+from experiments.jobs import ablate, batch
+from experiments.jobs.ablate import Cause, parse_cause
 
 AGENTS = {"single-res": ("brownian", "N10", "N30"), "multi-res": ("N3", "N7", "N23", "N3+N7+N23")}
 

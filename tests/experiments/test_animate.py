@@ -8,9 +8,9 @@ import pytest  # noqa: E402
 from PIL import Image, ImageSequence  # noqa: E402
 
 from envs.waterworld.params import GameParams  # noqa: E402
-from experiments import animate as A  # noqa: E402
+from experiments.views import animate as A  # noqa: E402
 from experiments.cli import main  # noqa: E402
-from experiments.run import run  # noqa: E402
+from experiments.jobs.run import run  # noqa: E402
 from horde.agents import make_agent  # noqa: E402
 from horde.checkpoint import load, save  # noqa: E402
 

@@ -10,7 +10,8 @@ import pytest
 
 from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, game_step
 from envs.waterworld.params import GameParams
-from experiments import batch, config, mono_run, store
+from experiments import config, store
+from experiments.jobs import batch, mono_run
 from experiments.baseline_config import DQNParams, MonoParams, tuning_set_items
 from experiments.seeds import run_seed
 from horde import mono
@@ -21,7 +22,7 @@ GP = GameParams()
 
 # --------------------------------------------------------------------------- mono-N<n>
 def _plain_mono_run(n, params, steps, seed):
-    """The loop of experiments.mono_run written out in Python around the same kernels."""
+    """The loop of experiments.jobs.mono_run written out in Python around the same kernels."""
     kp = GP.kernel_params()
     game_rng = np.random.Generator(np.random.PCG64(seed))
     player = np.zeros(4)
@@ -177,7 +178,7 @@ def test_sb3_agents_without_the_extra_fail_before_ray(tmp_path, monkeypatch):
 @pytest.mark.parametrize("agent", ["dqn", "ppo"])
 def test_sb3_run_through_the_results_layout(ray_session, tmp_path, agent):
     pytest.importorskip("stable_baselines3", reason=SB3_REASON)
-    from experiments import sb3
+    from experiments.jobs import sb3
 
     cfg = config.build_config("baselines", overrides={"agents": (agent,), "runs": 1, "steps": 2000},
                               set_items=["ppo.n_steps=512"])
@@ -195,7 +196,7 @@ def test_sb3_run_through_the_results_layout(ray_session, tmp_path, agent):
 
 def test_sb3_observation_is_scaled_to_about_unit_range():
     pytest.importorskip("stable_baselines3", reason=SB3_REASON)
-    from experiments import sb3
+    from experiments.jobs import sb3
 
     env, recorder = sb3.make_env(GP, 500)
     obs, _ = env.reset(seed=0)
@@ -212,7 +213,8 @@ def test_sb3_observation_is_scaled_to_about_unit_range():
 
 # --------------------------------------------------------------------------- report
 def test_baselines_report_names_settings_and_draws(tmp_path, capsys):
-    from experiments import baseline_report, cli
+    from experiments import cli
+    from experiments.analysis import baseline_report
 
     cfg = config.build_config("baselines", set_items=tuning_set_items("dqn", "cartpole"))
     assert baseline_report.setting_of(cfg, "dqn") == "cartpole"
@@ -232,7 +234,7 @@ def test_baselines_report_names_settings_and_draws(tmp_path, capsys):
 
 
 def test_sweep_base_takes_dotted_set_items():
-    from experiments import sweep
+    from experiments.jobs import sweep
 
     base = sweep.build_base("baselines", set_items=["mono.alpha=0.2", "dqn.batch_size=64"])
     assert (base.mono.alpha, base.dqn.batch_size) == (0.2, 64)

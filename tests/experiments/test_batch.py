@@ -4,7 +4,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from experiments import batch, store
+from experiments import store
+from experiments.jobs import batch
 from experiments.config import ExperimentConfig, validate
 from experiments.seeds import run_seed
 
@@ -31,7 +32,7 @@ def test_execute_run_without_ray(tmp_path):
     mtime = (tmp_path / "N3" / "run_0.npz").stat().st_mtime_ns
     assert batch.execute_run(rc, 0, seed, tmp_path) == meta  # idempotent: not run again
     assert (tmp_path / "N3" / "run_0.npz").stat().st_mtime_ns == mtime
-    from experiments.run import run
+    from experiments.jobs.run import run
     ref = run(rc.game_params(), rc.agent_config(), rc.steps, seed)
     assert np.array_equal(ref.reward, d["reward"])
 

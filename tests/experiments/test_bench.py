@@ -1,7 +1,7 @@
 """`horde bench`: which rows a choice of options times (the timings themselves are stubbed)."""
 import pytest
 
-from experiments import bench
+from experiments.jobs import bench
 from experiments.cli import main
 
 

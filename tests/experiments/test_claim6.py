@@ -1,8 +1,8 @@
 """Claim 6's verdicts on hand-made reward curves: recovery against static priorities and mono."""
 import numpy as np
 
-from experiments.moving_rewards import agent_label
-from experiments.report import HOLDS, INCONCLUSIVE, NOT_HOLDS, AgentData, claim6
+from experiments.jobs.moving_rewards import agent_label
+from experiments.analysis.report import HOLDS, INCONCLUSIVE, NOT_HOLDS, AgentData, claim6
 
 T, SWAP, R = 40_000, 20_000, 6
 

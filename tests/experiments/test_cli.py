@@ -5,9 +5,10 @@ import sys
 
 import pytest
 
-from experiments import batch, cli
+from experiments import cli
+from experiments.jobs import batch
 
-MINE = ["experiments.batch", "experiments.reproduce", "experiments.plots", "experiments.report"]
+MINE = ["experiments.jobs.batch", "experiments.jobs.reproduce", "experiments.views.plots", "experiments.analysis.report"]
 
 
 @pytest.fixture
@@ -90,7 +91,7 @@ def test_checkpoint(main, ray_session, tmp_path, capsys):
 
 
 def test_reproduce_small(ray_session, tmp_path, capsys):
-    from experiments.reproduce import reproduce
+    from experiments.jobs.reproduce import reproduce
 
     rc = reproduce(tmp_path, set_items=["steps=400", "runs=2"], progress=False)
     text = capsys.readouterr().out
@@ -117,7 +118,7 @@ def test_ctrl_c_then_resume(tmp_path):
     import numpy as np
 
     from experiments import store
-    from experiments.run import run
+    from experiments.jobs.run import run
     from experiments.seeds import run_seed
 
     exe = shutil.which("horde", path=os.path.dirname(sys.executable)) or shutil.which("horde")

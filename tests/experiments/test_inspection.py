@@ -1,4 +1,4 @@
-"""experiments.inspection and `horde inspect`: the pictures say what the learners learnt.
+"""experiments.views.inspection and `horde inspect`: the pictures say what the learners learnt.
 
 Tiny agents are trained with the fast loop (well under a second) and
 checkpointed in tmp_path; every drawing is written headless (Agg) and checked
@@ -20,9 +20,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from envs.waterworld.params import GameParams  # noqa: E402
-from experiments import inspection as I  # noqa: E402
+from experiments.views import inspection as I  # noqa: E402
 from experiments.cli import main  # noqa: E402
-from experiments.run import run  # noqa: E402
+from experiments.jobs.run import run  # noqa: E402
 from experiments.store import write_run  # noqa: E402
 from horde.agents import AgentConfig, BrownianAgent  # noqa: E402
 from horde.checkpoint import save  # noqa: E402

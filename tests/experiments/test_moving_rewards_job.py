@@ -4,7 +4,7 @@ import json
 import numpy as np
 
 from experiments.cli import main
-from experiments.report import load_results
+from experiments.analysis.report import load_results
 
 
 def test_moving_rewards_job_small(ray_session, tmp_path, capsys):

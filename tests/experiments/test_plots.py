@@ -1,7 +1,8 @@
 """Figures are written as non-empty PNG and PDF files from saved results."""
 import numpy as np
 
-from experiments import plots, store
+from experiments import store
+from experiments.views import plots
 from experiments.config import ExperimentConfig
 
 
@@ -42,7 +43,7 @@ def test_plot_dir_writes_figures(tmp_path):
 
 def test_per_step_legend_covers_no_curve():
     """Every agent's curve in every corner (N10 crossing the upper left): the legend sits outside the axes."""
-    from experiments.report import AgentData
+    from experiments.analysis.report import AgentData
 
     t = np.arange(20_000)
     data = {}

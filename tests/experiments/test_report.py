@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from experiments import report as R
+from experiments.analysis import report as R
 from experiments import store
 from experiments.config import ExperimentConfig
 

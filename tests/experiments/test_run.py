@@ -1,10 +1,10 @@
-"""The fast door (experiments.run) against the API door, and the RunResult contract."""
+"""The fast door (experiments.jobs.run) against the API door, and the RunResult contract."""
 import numpy as np
 import pytest
 
 from envs.waterworld import WaterWorldEnv
 from envs.waterworld.params import GameParams
-from experiments.run import RunResult, run
+from experiments.jobs.run import RunResult, run
 from horde.agents import AgentConfig, make_agent
 
 
@@ -74,7 +74,7 @@ def test_run_rejects_bad_arguments(kwargs, match):
 
 
 def test_bench_agent_in_fresh_process():
-    from experiments.bench import bench_agent_in_child, parse_agents
+    from experiments.jobs.bench import bench_agent_in_child, parse_agents
 
     rec = bench_agent_in_child("N3", 3000)
     assert set(rec) == {"agent", "steps", "seconds", "steps_per_s", "peak_rss_mb"}

@@ -8,9 +8,10 @@ import pytest
 from envs.horde_env import WaterWorldHordeEnv
 from envs.waterworld import WaterWorldEnv
 from envs.waterworld.params import GameParams
-from experiments import batch, config, store
-from experiments.pettingzoo_policy import HordePolicy, play
-from experiments.run import run
+from experiments import config, store
+from experiments.jobs import batch
+from experiments.jobs.pettingzoo_policy import HordePolicy, play
+from experiments.jobs.run import run
 from horde.agents import AgentConfig, make_agent
 
 # Non-default values of every parameter at once (fps 41.667: dt = 24 ms).

@@ -4,7 +4,9 @@ import shutil
 
 import pytest
 
-from experiments import batch, cli, report, store, sweep
+from experiments import cli, store
+from experiments.analysis import report
+from experiments.jobs import batch, sweep
 
 GRID = [("alpha", (0.1, 0.3)), ("scale", ("area", "one"))]
 AGENTS = ("N7", "N3+N7+N23")
@@ -15,7 +17,7 @@ ARGV = ["sweep", "--grid", "alpha=0.1,0.3", "--grid", "scale=area,one", "--agent
 
 @pytest.fixture
 def main(monkeypatch):
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ["experiments.sweep", "experiments.report"])
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ["experiments.jobs.sweep", "experiments.analysis.report"])
     return cli.main
 
 
@@ -246,7 +248,7 @@ def test_failed_runs_are_named_by_point(ray_session, tmp_path):
 def test_a_test_is_counted_across_points_by_its_key_not_its_point_specific_label(monkeypatch):
     # claim 1's near-zero test names its bound, which differs between points: the sweep must
     # still count it as one test ("holds at 1 of 2"), not as two tests missing half the time.
-    from experiments import sweep as sw
+    from experiments.jobs import sweep as sw
 
     def claim(bound, verdict):
         return {"claim": 1, "statement": "s", "criterion": "c", "verdict": verdict,

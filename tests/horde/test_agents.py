@@ -76,7 +76,7 @@ def test_act_follows_superposition():
 
 def test_learners_learn_off_policy_under_brownian_behaviour():
     from envs.waterworld.params import GameParams
-    from experiments.run import run
+    from experiments.jobs.run import run
 
     # epsilon = 1: every action a uniform random thrust (Brownian motion), while
     # every learner learns its greedy value off-policy from the same transitions.

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from envs.waterworld.params import GameParams
-from experiments.run import run
+from experiments.jobs.run import run
 from horde.agents import AgentConfig, BrownianAgent
 from horde.checkpoint import CheckpointError, load, save
 

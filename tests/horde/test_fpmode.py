@@ -3,7 +3,7 @@ import numpy as np
 from numba import njit
 
 from envs.waterworld import GameParams
-from experiments.run import run
+from experiments.jobs.run import run
 from horde.agents import AgentConfig
 from horde.fpmode import FTZ_DAZ, SUPPORTED, flush_begin_if, flush_end, read_mode
 from horde.learners import learn_learners, learn_streams

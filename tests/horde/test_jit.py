@@ -19,7 +19,7 @@ def test_source_salt_follows_file_content(tmp_path, monkeypatch):
 
 
 def test_kernels_are_keyed_to_their_dependencies():
-    from experiments import run
+    from experiments.jobs import run
     from horde import arbiter, learners, maps
 
     mods = maps.KERNEL_MODULES

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from envs.waterworld.params import GameParams
-from experiments.run import run
+from experiments.jobs.run import run
 from horde.agents import AgentConfig, NeoRLAgent, make_agent
 from horde.checkpoint import load, save
 from horde.maps import Board, MapArrays, observe_eois, observe_streams

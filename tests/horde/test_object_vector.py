@@ -8,7 +8,7 @@ from envs.waterworld import WaterWorldEnv
 from envs.waterworld.core import CKIND, CX, CY, CDX, CDY, CSPEED, DEAD_BOARD, env_step
 from envs.waterworld.params import GameParams
 from envs.waterworld.state import WaterWorldState
-from experiments.run import run
+from experiments.jobs.run import run
 from horde.agents import AgentConfig, make_agent
 from horde.checkpoint import load, save
 from horde.maps import Board, MapArrays, board_radius, observe_eois, observe_streams
@@ -242,7 +242,7 @@ def test_api_door_needs_the_positions_after_the_step():
 
 
 def test_inspect_draws_an_o_learner_over_the_displacement_grid_and_the_field(tmp_path):
-    from experiments import inspection
+    from experiments.views import inspection
 
     a = run(GameParams(), AgentConfig("N3+O5v2"), 3000, 1, keep_agent=True).agent
     fig = inspection.plot_learner(a, "O5v2[2,2]")

@@ -81,13 +81,13 @@ def bench_game_env(steps: int = 200_000, seed: int = 0) -> dict:
 
 
 def bench_agent(name: str, steps: int = AGENT_STEPS, seed: int = 0) -> dict:
-    """Game + every learner + arbiter: one fast-door run (experiments.run) of ``name``.
+    """Game + every learner + arbiter: one fast-door run (experiments.jobs.run) of ``name``.
 
     Run in a fresh process (see :func:`bench_agent_in_child`), so that the peak
     RSS is this agent's alone. A short warm-up run first compiles / loads the loop.
     """
     from envs.waterworld import GameParams
-    from experiments.run import run
+    from experiments.jobs.run import run
     from horde.agents import AgentConfig
 
     config = AgentConfig(name=name)
@@ -102,7 +102,7 @@ def bench_agent_in_child(name: str, steps: int = AGENT_STEPS) -> dict:
 
     name = AgentConfig(name=name).name  # a bad name is a ValueError here, not in the child
     env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    proc = subprocess.run([sys.executable, "-m", "experiments.bench", "--child", name, str(steps)],
+    proc = subprocess.run([sys.executable, "-m", "experiments.jobs.bench", "--child", name, str(steps)],
                           capture_output=True, text=True, env=env)
     lines = proc.stdout.strip().splitlines()
     if proc.returncode != 0 or not lines:
@@ -125,7 +125,7 @@ def parse_agents(text: str) -> list[str]:
 
 def bench_pettingzoo_door(steps: int | None = None) -> dict:
     """N3+N7+N23 through PettingZoo's dicts (588 agents): env + horde policy per step."""
-    from experiments.pettingzoo_demo import bench_pettingzoo
+    from experiments.jobs.pettingzoo_demo import bench_pettingzoo
 
     return bench_pettingzoo(steps=min(steps, 200_000) if steps else 20_000)
 
@@ -200,7 +200,7 @@ def register(sub) -> None:
 
 
 def _child_main(argv: list[str]) -> int:
-    """``python -m experiments.bench --child NAME STEPS``: one agent, one JSON line."""
+    """``python -m experiments.jobs.bench --child NAME STEPS``: one agent, one JSON line."""
     name, steps = argv[0], int(argv[1])
     print(json.dumps(bench_agent(name, steps)))
     return 0

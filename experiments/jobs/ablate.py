@@ -12,7 +12,7 @@ parameter changed (``frame_skip=2``, ``fps=41.667``, ``learn_on=cell_change``,
 (``velocity``: place x velocity maps in place of place maps), or several joined
 by ``+`` (``fps=41.667+learn_on=cell_change``). Each cause is both experiments'
 agents with those changes; the paper's five claims are then checked on them by
-``experiments.report``'s own claim functions, per decision (the paper's time
+``experiments.analysis.report``'s own claim functions, per decision (the paper's time
 steps) and again at equal game time (each cause's runs cut to the baseline's
 game seconds), so that no cause wins by playing longer.
 
@@ -38,7 +38,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from experiments import batch, store, sweep
+from experiments import store
+from experiments.jobs import batch, sweep
 from experiments.config import (PRESETS, ExperimentConfig, RunConfig, diff_configs, parse_set,
                                 parse_value, validate)
 
@@ -308,7 +309,7 @@ def _frames(d: Path, agent: str) -> float:
 
 def cause_data(out: Path, cause: Cause):
     """Both experiments' agents under ``cause``, named as in the report (transforms undone)."""
-    from experiments import report
+    from experiments.analysis import report
 
     dirs = [out / cause.name / e for e in EXPERIMENTS if (out / cause.name / e / store.MANIFEST).is_file()]
     dirs = [d for d in dirs if store.list_agents(d)]
@@ -336,8 +337,8 @@ def _ratio(a: float, b: float) -> float:
 
 def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[str, Any]:
     """The five claims (report.CLAIMS) and the numbers behind them, per decision and per game second."""
-    from experiments import report
-    from experiments.stats import bootstrap_ci, mean_ci
+    from experiments.analysis import report
+    from experiments.analysis.stats import bootstrap_ci, mean_ci
 
     claims = [c(dict(data)) for c in report.CLAIMS[:5]]  # the paper's five (6 is moving rewards)
     spd = seconds_per_decision
@@ -585,7 +586,7 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from experiments.report import SINGLE
+    from experiments.analysis.report import SINGLE
 
     rows = [r for r in rep["rows"] if r.get("present") and "c5" in r["per_decision"]]
     names = [r["cause"] for r in rows]
@@ -640,7 +641,7 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
 
 
 def write_ablation_report(out: str | Path) -> tuple[dict[str, Any], list[Path]]:
-    from experiments.report import to_json
+    from experiments.analysis.report import to_json
 
     out = Path(out)
     rep = build_ablation_report(out)
@@ -710,7 +711,7 @@ def cmd_ablate(args: argparse.Namespace) -> int:
 
 
 def cmd_ablate_report(args: argparse.Namespace) -> int:
-    from experiments.report import emit, to_json
+    from experiments.analysis.report import emit, to_json
 
     rep = build_ablation_report(args.out)
     emit(to_json(_strip(rep)) if args.format == "json" else ablation_to_markdown(rep), args.output)

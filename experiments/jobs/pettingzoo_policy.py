@@ -2,7 +2,7 @@
 
 The one idea: the neoRL agent *is* the multi-agent system the env exposes, so a policy
 that reads each agent's observation, reward and info from the dicts and answers in the
-actions dict must reproduce the fast loop of :mod:`experiments.run` exactly — and it
+actions dict must reproduce the fast loop of :mod:`experiments.jobs.run` exactly — and it
 does, step for step, for the same seed. Every learner learns from its own observation
 (its cell s, then s'), its own reward (its cumulant c_k) and the body's action; the
 arbiter reads its own observation (the game state), superposes the learners'

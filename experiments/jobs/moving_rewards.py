@@ -1,7 +1,7 @@
 """Moving rewards: does changing priorities during an agent's life need retraining?
 
 The experiment (``horde run moving-rewards``, docs/moving-rewards.md) is a grid of
-ordinary experiments run as one sweep (experiments.sweep): every priorities mode
+ordinary experiments run as one sweep (experiments.jobs.sweep): every priorities mode
 (``static``, ``oracle``, ``learned``) with the rewards swapped at ``swap_rewards_at``
 and without the swap (the control). Seeds are common random numbers — run i of
 agent A has the seed ``run_seed(S, A, i)`` at every point — so a swapped run and
@@ -25,7 +25,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from experiments import batch, store
+from experiments import store
+from experiments.jobs import batch
 
 RECOVERY_WINDOW = 5_000
 RECOVERY_FRACTION = 0.9
@@ -72,7 +73,7 @@ def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int 
     at or after the exact value: the CI is at 10-step resolution, which keeps a report of
     a full experiment to seconds). ``inf`` bounds mean "never" in that share of draws.
     """
-    from experiments.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
+    from experiments.analysis.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
 
     draws = BOOTSTRAP_DRAWS if draws is None else draws
     seed = BOOTSTRAP_SEED if seed is None else seed
@@ -191,7 +192,7 @@ def agents_at(point) -> list[str]:
 
 def cmd_run(args) -> int:
     """``horde run moving-rewards``: the preset's grid as one sweep, then claim 6's numbers."""
-    from experiments import sweep
+    from experiments.jobs import sweep
     from experiments.config import PRESET_GRIDS, parse_set
 
     if any(k in ("priorities",) for k in parse_set(args.set_items)):
@@ -211,9 +212,9 @@ def cmd_run(args) -> int:
                               agents_at=agents_at)
     print(f"{base.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
           f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
-    from experiments.report import build_report, to_markdown
+    from experiments.analysis.report import build_report, to_markdown
 
-    from experiments.report import load_results
+    from experiments.analysis.report import load_results
 
     fig = figure(load_results([out]), out / f"{FIGURE_STEM}.png")
     print(f"figure: {fig}")
@@ -239,12 +240,12 @@ def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: 
            zoom: tuple[int, int] = (2_000, 6_000), width: int = 1_000, zoom_width: int = 250) -> Path:
     """Reward per step around the swap, per agent: swapped runs of each priorities mode and controls.
 
-    data: the report's agents (experiments.report.load_results of a moving-rewards sweep).
+    data: the report's agents (experiments.analysis.report.load_results of a moving-rewards sweep).
     Top row: ``before`` steps before to ``after`` after the swap, bins of ``width`` steps;
     bottom row: the zoom (steps before, after) in bins of ``zoom_width``.
     """
     from experiments.config import agent_kind
-    from experiments.plots import _pyplot
+    from experiments.views.plots import _pyplot
 
     plt = _pyplot()
     agents = list(dict.fromkeys(a for a, _, _ in pairs(data)))

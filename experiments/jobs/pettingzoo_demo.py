@@ -2,13 +2,13 @@
 
 A runnable example of the multi-agent door and its benchmark. The env
 (``horde/waterworld_horde-v0``) has ``arbiter_0`` plus one agent per place-cell
-learner; :class:`experiments.pettingzoo_policy.HordePolicy` answers every agent from
+learner; :class:`experiments.jobs.pettingzoo_policy.HordePolicy` answers every agent from
 its own observation, reward and info. With ``--check`` the reward trace is compared
-with the fast loop's (``experiments.run.run``) for the same seed: they are identical.
+with the fast loop's (``experiments.jobs.run.run``) for the same seed: they are identical.
 ``bench_pettingzoo`` times env + policy through the dict API (a ``horde bench``
 record).
 
-    python -m experiments.pettingzoo_demo --steps 5000 --seed 0 --check
+    python -m experiments.jobs.pettingzoo_demo --steps 5000 --seed 0 --check
     horde pettingzoo --render human --grid 7
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ def _make(agent: str, seed, render_mode=None, grid=None, max_cycles=None):
     import pettingzoo
     from horde.agents import AgentConfig
 
-    from experiments.pettingzoo_policy import HordePolicy
+    from experiments.jobs.pettingzoo_policy import HordePolicy
 
     config = AgentConfig(name=agent)
     if config.is_brownian:
@@ -41,7 +41,7 @@ def demo(agent: str = "N3+N7+N23", steps: int = 5_000, seed: int = 0,
     """Play ``steps`` steps through the dicts; returns totals and, with check, the comparison."""
     from tqdm import tqdm
 
-    from experiments.pettingzoo_policy import ARBITER
+    from experiments.jobs.pettingzoo_policy import ARBITER
 
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be an int >= 1, got {steps!r}")
@@ -75,7 +75,7 @@ def demo(agent: str = "N3+N7+N23", steps: int = 5_000, seed: int = 0,
     if check:
         from envs.waterworld import GameParams
 
-        from experiments.run import run
+        from experiments.jobs.run import run
 
         fast = run(GameParams(), policy.config, steps, seed)
         out["fast_loop_reward"] = float(fast.reward.sum())
@@ -86,11 +86,11 @@ def demo(agent: str = "N3+N7+N23", steps: int = 5_000, seed: int = 0,
 def bench_pettingzoo(steps: int = 20_000, seed: int = 0, agent: str = "N3+N7+N23") -> dict:
     """Env + horde policy through PettingZoo's dict API (588 agents by default), steps/s.
 
-    A ``horde bench`` record (``experiments.bench.record``) with agent
+    A ``horde bench`` record (``experiments.jobs.bench.record``) with agent
     ``"<agent>:pettingzoo"``; a 300-step warm-up compiles / loads the kernels first.
     """
-    from experiments.bench import record
-    from experiments.pettingzoo_policy import play
+    from experiments.jobs.bench import record
+    from experiments.jobs.pettingzoo_policy import play
 
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be an int >= 1, got {steps!r}")
@@ -156,7 +156,7 @@ def register(sub) -> None:
 if __name__ == "__main__":  # pragma: no cover
     import sys
 
-    parser = argparse.ArgumentParser(prog="python -m experiments.pettingzoo_demo",
+    parser = argparse.ArgumentParser(prog="python -m experiments.jobs.pettingzoo_demo",
                                      description=__doc__.splitlines()[0])
     add_arguments(parser)
     sys.exit(main(parser.parse_args()))

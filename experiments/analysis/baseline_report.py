@@ -24,7 +24,7 @@ import numpy as np
 from experiments import store
 from experiments.baseline_config import GROUPS, TUNINGS
 from experiments.config import SB3_AGENTS, agent_kind
-from experiments.stats import mean_ci
+from experiments.analysis.stats import mean_ci
 
 
 @dataclass
@@ -106,7 +106,7 @@ def curves(rows: list[Row]) -> list[Row]:
 
 def figure(rows: list[Row], path: str | Path) -> Path:
     """Accumulated reward (mean over runs, 95% band) of :func:`curves`; full axis and a zoom."""
-    from experiments.plots import _pyplot, accumulated_curves
+    from experiments.views.plots import _pyplot, accumulated_curves
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))

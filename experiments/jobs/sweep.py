@@ -32,7 +32,8 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from experiments import batch, store
+from experiments import store
+from experiments.jobs import batch
 from experiments.config import (PRESETS, ExperimentConfig, RunConfig, apply, describe_fields, diff_configs,
                                 load_toml, parse_set, parse_value, validate)
 
@@ -323,7 +324,7 @@ MISSING = "missing"
 
 def verdict_kind(verdict: str) -> str:
     """``holds`` / ``does not hold`` / ``inconclusive`` / ``missing`` (the claim's agents are absent)."""
-    from experiments.report import HOLDS, INCONCLUSIVE, NOT_HOLDS
+    from experiments.analysis.report import HOLDS, INCONCLUSIVE, NOT_HOLDS
 
     if "agents missing" in verdict:
         return MISSING
@@ -335,7 +336,7 @@ def verdict_kind(verdict: str) -> str:
 
 def survival(verdicts: Sequence[str], needs: str = "") -> dict[str, Any]:
     """How one claim fares across the grid: counts per verdict kind and one summary sentence."""
-    from experiments.report import HOLDS, INCONCLUSIVE, NOT_HOLDS
+    from experiments.analysis.report import HOLDS, INCONCLUSIVE, NOT_HOLDS
 
     kinds = [verdict_kind(v) for v in verdicts]
     n = len(kinds)
@@ -361,8 +362,8 @@ def _needs(verdict: str) -> str:
 
 def point_report(point_dir: str | Path) -> dict[str, Any]:
     """One point: each agent's total (mean, 95% CI) and final reward/step, and every claim of report.py."""
-    from experiments import report
-    from experiments.stats import mean_ci
+    from experiments.analysis import report
+    from experiments.analysis.stats import mean_ci
 
     d = Path(point_dir)
     data = report.load_results([d]) if store.list_agents(d) else {}
@@ -484,7 +485,7 @@ def _best_points(rep: Mapping[str, Any]) -> dict[str, tuple[tuple[float, str], t
 
 
 def sweep_to_json(rep: Mapping[str, Any]) -> str:
-    from experiments.report import to_json
+    from experiments.analysis.report import to_json
 
     return to_json(dict(rep))
 
@@ -551,7 +552,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep_report(args: argparse.Namespace) -> int:
-    from experiments.report import emit
+    from experiments.analysis.report import emit
 
     rep = build_sweep_report(args.out)
     emit(sweep_to_json(rep) if args.format == "json" else sweep_to_markdown(rep), args.output)

@@ -4,7 +4,7 @@ The agent plays through the Gymnasium door (``WaterWorldEnv.step`` and the
 agent's ``act`` / ``learn``, the kernels of the fast loop), so the film shows
 what the experiments compute.  The agent is loaded from a checkpoint (and
 keeps learning unless frozen), or made fresh and optionally pre-trained with
-the fast loop (``experiments.run.run(..., keep_agent=True)``).  Each frame
+the fast loop (``experiments.jobs.run.run(..., keep_agent=True)``).  Each frame
 shows the board as ``envs.waterworld.render.draw_board`` draws it (creeps
 coloured by kind, a chosen map's grid, the thrust the arbiter chose as an
 arrow: argmax_a Q_tot, ties broken by the agent's draw), the player's recent
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from experiments.inspection import BAD_COLOUR, DPI, GOOD_COLOUR, THRUST_VECTORS, check_checkpoint_file
+from experiments.views.inspection import BAD_COLOUR, DPI, GOOD_COLOUR, THRUST_VECTORS, check_checkpoint_file
 
 DEFAULT_AGENT = "N3+N7+N23"
 TRAIL = 40  # steps of trail behind the player
@@ -71,7 +71,7 @@ class Recording:
 
 def make_agent_for(agent: str | None, checkpoint, params, seed: int, train_steps: int):
     """The agent to film: from a checkpoint, or fresh (pre-trained by the fast loop if asked)."""
-    from experiments.run import run
+    from experiments.jobs.run import run
     from horde.agents import AgentConfig, make_agent
     from horde.checkpoint import CheckpointError, load
 

@@ -16,8 +16,8 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from experiments import batch
-from experiments.batch import add_config_arguments
+from experiments.jobs import batch
+from experiments.jobs.batch import add_config_arguments
 from experiments.config import build_config
 
 EXPERIMENTS = ("single-res", "multi-res")
@@ -29,7 +29,8 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
               seed: int | None = None, set_items: list[str] | None = None, config: str | None = None,
               checkpoint: bool = False, progress: bool = True, file=None) -> int:
     """Run both experiments into OUT, plot them, write the report; return the exit code."""
-    from experiments import plots, report
+    from experiments.analysis import report
+    from experiments.views import plots
 
     file = file or sys.stdout
     out = Path(out)

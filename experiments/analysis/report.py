@@ -23,7 +23,7 @@ mean and 95% t-interval over runs):
 Claim 6 (moving rewards, docs/moving-rewards.md) reads a moving-rewards sweep
 (``horde run moving-rewards``): its agents appear as ``<agent> (<priorities>)`` and
 ``<agent> (<priorities>, control)``, and recovery after the swap is measured by
-experiments.moving_rewards.
+experiments.jobs.moving_rewards.
 """
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
-from experiments.stats import bootstrap_ci, diff_ci, mean_ci, sum_diff_ci
+from experiments.analysis.stats import bootstrap_ci, diff_ci, mean_ci, sum_diff_ci
 
 EARLY_FRACTION = 0.1
 LATE_FRACTION = 0.1
@@ -106,7 +106,7 @@ def find_results(paths: Iterable[str | Path]) -> tuple[list[Path], dict[str, str
     points) and a folder of run files without a manifest.
     Hidden folders are not searched.
     """
-    from experiments.moving_rewards import is_moving_sweep
+    from experiments.jobs.moving_rewards import is_moving_sweep
 
     dirs: list[Path] = []
     skipped: dict[str, str] = {}
@@ -148,7 +148,7 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
     naming both with their runs and steps: the report would silently mix
     experiments otherwise.  Name the directories to report instead.
     """
-    from experiments.moving_rewards import find_moving, load_moving, is_moving_sweep
+    from experiments.jobs.moving_rewards import find_moving, load_moving, is_moving_sweep
 
     paths = list(paths)
     for p in map(Path, paths):
@@ -377,7 +377,7 @@ def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
         return _claim(5, statement, criterion, [], missing=missing)
     if not _same_steps(data, [MULTI, "N7"]):
         return _steps_differ(5, statement, criterion, data, [MULTI, "N7"])
-    from experiments.stats import ratio_of_means
+    from experiments.analysis.stats import ratio_of_means
 
     r, lo, hi = bootstrap_ci(ratio_of_means, data[MULTI].totals(), data["N7"].totals())
     rl, llo, lhi = bootstrap_ci(ratio_of_means, data[MULTI].last10(), data["N7"].last10())
@@ -399,7 +399,7 @@ moving-rewards experiment they run at ``static`` only (they have no priorities),
 
 def recovery_stats(data: dict[str, AgentData], agent: str, priorities: str) -> dict[str, Any] | None:
     """Recovery (paired bootstrap CI) and reward per step after the swap of one agent and mode."""
-    from experiments.moving_rewards import RECOVERY_WINDOW, agent_label, recovery_ci
+    from experiments.jobs.moving_rewards import RECOVERY_WINDOW, agent_label, recovery_ci
 
     sw, ctl = data.get(agent_label(agent, priorities, False)), data.get(agent_label(agent, priorities, True))
     if sw is None or ctl is None or sw.swap_rewards_at is None or sw.reward.shape != ctl.reward.shape:
@@ -426,7 +426,7 @@ def _at_most_verdict(lo: float, hi: float, bound: float) -> str:
 def _recovery_info(data: dict[str, AgentData], agent: str, priorities: str,
                    r: dict[str, Any] | None) -> list[dict[str, Any]]:
     """The information rows of one agent and mode: recovery, reward per step after the swap."""
-    from experiments.moving_rewards import RECOVERY_WINDOW, agent_label
+    from experiments.jobs.moving_rewards import RECOVERY_WINDOW, agent_label
 
     if r is None:
         return []
@@ -442,7 +442,7 @@ def _recovery_info(data: dict[str, AgentData], agent: str, priorities: str,
 
 
 def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
-    from experiments.moving_rewards import RECOVERY_FRACTION, RECOVERY_WINDOW, agent_label, pairs
+    from experiments.jobs.moving_rewards import RECOVERY_FRACTION, RECOVERY_WINDOW, agent_label, pairs
 
     statement = "Changing priorities during an agent's lifetime does not require retraining."
     criterion = (f"rewards swapped mid-run (moving-rewards); recovery = first t >= 0 at which the run-averaged "
@@ -541,7 +541,7 @@ def run_size(claim: dict[str, Any], data: dict[str, AgentData]) -> dict[str, Any
     """
     names = [n for n in CLAIM_AGENTS[claim["claim"]] if n in data]
     if claim["claim"] == 6:  # the moving-rewards experiment's agents
-        from experiments.moving_rewards import parse_label
+        from experiments.jobs.moving_rewards import parse_label
 
         names = [n for n in data if parse_label(n)]
     if claim["claim"] == 1 and not any(n in SINGLE for n in names):
@@ -565,7 +565,7 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
     ``paths``), and ``skipped``, the directories left out with the reason.
     Each claim carries the size of the runs behind it (:func:`run_size`).
     """
-    from experiments.moving_rewards import find_moving
+    from experiments.jobs.moving_rewards import find_moving
 
     paths = list(paths)
     dirs, skipped = find_results(paths)

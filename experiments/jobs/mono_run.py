@@ -1,6 +1,6 @@
 """One run of the monolithic tabular baseline ``mono-N<n>`` (horde.mono): one compiled loop.
 
-The same shape as experiments.run, the neoRL agents' fast door: a picklable
+The same shape as experiments.jobs.run, the neoRL agents' fast door: a picklable
 pure function ``run(game_params, agent, params, steps, seed)`` builds the game
 state and the table, then one numba loop composes the game's kernels
 (``envs.waterworld.core.game_step`` / ``deal_board``) with horde.mono's
@@ -24,7 +24,7 @@ from numba import njit
 from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, decide, set_swapped
 from envs.waterworld.params import GameParams
 from experiments.baseline_config import MonoParams
-from experiments.run import RunResult, check_run_arguments
+from experiments.jobs.run import RunResult, check_run_arguments
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import agent_generator
 from horde.mono import allocate_table, check_resolution, joint_state, mono_action, q_learning_update
@@ -48,7 +48,7 @@ def _build_loop(salt):
 
         q: float32[N⁶, 4]; alpha, gamma: float32; rows: float64[C, 3] and qbuf:
         float64[4] scratch; rewards: int8[steps] out; swap: the decision from which the
-        rewards swap (-1: never), as in experiments.run. One decision is core.decide
+        rewards swap (-1: never), as in experiments.jobs.run. One decision is core.decide
         (frame_skip frames; one frame, game_step exactly, by default).
         """
         salt  # cache key (horde._jit)

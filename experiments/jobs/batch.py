@@ -1,7 +1,7 @@
 """Experiments as resumable batch jobs: one Ray task per (agent, run), results on disk.
 
 The idea: a run is the plain function :func:`execute_run` — run the fast loop
-(``experiments.run.run``) with the seed derived from (experiment seed, agent,
+(``experiments.jobs.run.run``) with the seed derived from (experiment seed, agent,
 run index), write ``OUT/<agent>/run_<i>.npz`` atomically, return a few numbers
 — and Ray only maps it over the runs that are not on disk yet.  So any subset
 of runs, on any number of workers, in any order, resumed any number of times,
@@ -62,8 +62,8 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
 
     Idempotent: if the run is already complete on disk it is not run again
     (a retried task or a duplicate submission costs nothing).  The agent's kind
-    picks the loop: neoRL and Brownian motion experiments.run, ``mono-N<n>``
-    experiments.mono_run, ``dqn`` / ``ppo`` experiments.sb3.  ``cpu_seconds`` is
+    picks the loop: neoRL and Brownian motion experiments.jobs.run, ``mono-N<n>``
+    experiments.jobs.mono_run, ``dqn`` / ``ppo`` experiments.jobs.sb3.  ``cpu_seconds`` is
     the CPU time of the run in this process, kernels compiled or loaded beforehand.
     """
     out_dir = Path(out_dir)
@@ -93,18 +93,18 @@ def _run_agent(rc: RunConfig, seed: int, checkpoint: bool):
     if checkpoint and kind not in ("brownian", "neorl"):
         raise ValueError(f"--checkpoint saves neoRL agents only, not {rc.agent!r}")
     if kind in SB3_AGENTS:
-        from experiments import sb3
+        from experiments.jobs import sb3
 
         result = sb3.run(rc.game_params(), kind, getattr(rc, kind), rc.steps, seed)
         return result, float(result.cpu_seconds)
     if kind == "mono":
-        from experiments import mono_run
+        from experiments.jobs import mono_run
 
         mono_run.run(rc.game_params(), rc.agent, rc.mono, 0, seed)  # compiles / loads the loop
         c0 = time.process_time()
         result = mono_run.run(rc.game_params(), rc.agent, rc.mono, rc.steps, seed)
         return result, time.process_time() - c0
-    from experiments.run import run as fast_run
+    from experiments.jobs.run import run as fast_run
 
     fast_run(rc.game_params(), rc.agent_config(), 0, seed)  # compiles / loads the loop
     c0 = time.process_time()
@@ -377,7 +377,7 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers}: must be >= 1")
     if address is None and any(agent_kind(a) in SB3_AGENTS for a in cfg.agents):
-        from experiments.sb3 import require_sb3
+        from experiments.jobs.sb3 import require_sb3
 
         try:
             require_sb3()
@@ -402,7 +402,7 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
 # --------------------------------------------------------------------------- summary
 def summarize(out: str | Path, agents: Iterable[str] | None = None) -> list[dict[str, Any]]:
     """Per agent on disk: runs, mean total reward and its 95% CI."""
-    from experiments.stats import mean_ci
+    from experiments.analysis.stats import mean_ci
 
     rows = []
     for agent in agents or store.list_agents(out):
@@ -505,7 +505,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from experiments.config import PRESET_GRIDS
 
     if args.experiment in PRESET_GRIDS:  # a grid of experiments (moving-rewards): one sweep
-        from experiments import moving_rewards
+        from experiments.jobs import moving_rewards
 
         return moving_rewards.cmd_run(args)
     cfg = config_from_args(args.experiment, args)

@@ -3,7 +3,7 @@
 The idea: the baseline is SB3 as its users run it — ``MlpPolicy``, one
 environment, the library's own training loop — and everything this module
 adds is the measurement around it, so a run of ``dqn`` or ``ppo`` gives the
-same :class:`experiments.run.RunResult` (the int8 reward of every step, GOOD /
+same :class:`experiments.jobs.run.RunResult` (the int8 reward of every step, GOOD /
 BAD captures, boards dealt anew) as a run of a neoRL agent, on the same game:
 the paper's setting, continuing play (the board is dealt anew, the episode
 never ends), 150,000 environment steps of learning.  Three wrappers, applied
@@ -19,7 +19,7 @@ in this order around :class:`envs.waterworld.WaterWorldEnv`:
 * a callback stops learning after exactly ``steps`` environment steps (SB3
   would otherwise finish its last rollout or training phase).
 
-Seeds follow experiments.run: the game's generator is ``Generator(PCG64(seed))``
+Seeds follow experiments.jobs.run: the game's generator is ``Generator(PCG64(seed))``
 (``env.reset(seed=seed)``); SB3's seed (python, numpy's global state, torch,
 the action space) is one draw from ``horde.agents.agent_generator(seed)``.
 SB3 reads numpy's global generator for ε-greedy exploration; a Ray task runs
@@ -141,12 +141,12 @@ def build_model(agent: str, hp: DQNParams | PPOParams, env, seed: int):
 
 
 def run(game_params: GameParams, agent: str, hp: DQNParams | PPOParams, steps: int, seed: int):
-    """One run of SB3's ``agent`` learning for ``steps`` steps; an experiments.run.RunResult.
+    """One run of SB3's ``agent`` learning for ``steps`` steps; an experiments.jobs.run.RunResult.
 
     ``seconds`` is the wall time of building the model and learning; ``cpu_seconds``
     (an attribute set on the result) the CPU time of the same, in this process.
     """
-    from experiments.run import RunResult
+    from experiments.jobs.run import RunResult
 
     if agent not in ("dqn", "ppo"):
         raise ValueError(f"agent {agent!r}: the SB3 baselines are 'dqn' and 'ppo'")

@@ -21,7 +21,7 @@ from typing import Iterable
 
 import numpy as np
 
-from experiments.stats import t975
+from experiments.analysis.stats import t975
 
 MAX_POINTS = 600  # points per curve; 150,000 steps are thinned to this many
 DEFAULT_WINDOW = 5000
@@ -247,7 +247,7 @@ def write_summary_csv(data: dict, out_dir: Path, block: int = SUMMARY_BLOCK) -> 
 def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path | None = None) -> list[Path]:
     """All figures of one results directory into ``figures`` (default OUT/figures)."""
     from experiments import store
-    from experiments.report import load_results
+    from experiments.analysis.report import load_results
 
     out = Path(out)
     data = load_results([out])
@@ -264,7 +264,7 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
 
 
 def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[Path]:
-    from experiments.report import experiment_dirs
+    from experiments.analysis.report import experiment_dirs
 
     written = []
     for d in experiment_dirs(paths):
