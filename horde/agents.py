@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from envs.waterworld.rngbox import BoxedRng
 from horde import arbiter, learners
 from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
 from horde.maps import Board, MapArrays
@@ -301,6 +302,7 @@ class NeoRLAgent:
         # Scratch buffers shared with the kernels: no allocation per step.
         self._y = np.zeros(self.arrays.max_targets, dtype=np.float32)
         self._qtot = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
+        self._boxed = BoxedRng()  # self.rng, boxed for the per-step kernel (envs.waterworld.rngbox)
         self._st, self._kt, self._nst = self.arrays.stream_buffers()  # at decision time
         self._st_t, self._kt_t, self._nst_t = self.arrays.stream_buffers()  # after the step
         self._resize_eois(self.arrays.num_eois)
@@ -484,9 +486,9 @@ class NeoRLAgent:
     def act(self, observation) -> int:
         """Greedy thrust (0 up, 1 left, 2 right, 3 down) by superposition; the fast loop's kernel."""
         obs, eois = self._observed_eois(observation)
-        return int(arbiter.act(self.q, self.mi, self.mf, obs, eois, self.scales,
-                               self.config.epsilon, self.rng, self._st, self._kt, self._nst,
-                               self._es, self._ek, self._qtot))
+        return int(arbiter.act_boxed(self.q, self.mi, self.mf, obs, eois, self.scales,
+                                     self.config.epsilon, self._boxed(self.rng), self._st,
+                                     self._kt, self._nst, self._es, self._ek, self._qtot))
 
     def begin(self, info=None) -> None:
         """After ``env.reset()``: an oracle reads the rewards the game pays from its info.

@@ -229,7 +229,14 @@ def _build_superposition(salt):
         q_total(q, mi, es, ek, eois, scales, qtot)
         return select_action(qtot, epsilon, rng)
 
-    return q_total, act
+    @njit(cache=True)
+    def act_boxed(q, mi, mf, body, eois, scales, epsilon, box, st, kt, nst, es, ek, qtot):
+        """:func:`act` drawing from ``box.rng`` (an ``envs.waterworld.rngbox.RngBox``, cheap to
+        pass on every call: the API door's per-step entry point)."""
+        salt  # cache key (horde._jit)
+        return act(q, mi, mf, body, eois, scales, epsilon, box.rng, st, kt, nst, es, ek, qtot)
+
+    return q_total, act, act_boxed
 
 
-q_total, act = _build_superposition(source_salt(*KERNEL_MODULES, "horde.learners"))
+q_total, act, act_boxed = _build_superposition(source_salt(*KERNEL_MODULES, "horde.learners"))

@@ -12,10 +12,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .core import (BAD, DEAD_BOARD, GOOD, PLAY_ON, deal_board, env_decide, kind_reward,
+from .core import (BAD, DEAD_BOARD, GOOD, PLAY_ON, deal_board, env_decide_boxed, kind_reward,
                    set_swapped, write_observation)
 from .params import GameParams
 from .render import BoardView, draw_board
+from .rngbox import BoxedRng
 from .state import WaterWorldState
 
 _BODY_AFTER = 4  # env_decide's out_info: post-move x, y, vx, vy, then n_good, n_bad
@@ -135,6 +136,7 @@ class WaterWorldEnv(gym.Env):
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
         self._info = np.zeros(6, dtype=np.float64)
         self._seen = np.zeros((params.num_creeps, 3), dtype=np.float64)  # x, y, caught
+        self._boxed = BoxedRng()  # np_random, boxed for the per-step kernel (rngbox)
         self._over = False
         self._view = BoardView(params.fps)
 
@@ -169,9 +171,9 @@ class WaterWorldEnv(gym.Env):
             raise ValueError(f"action must be an integer in [0, {self.action_space.n - 1}], "
                              f"got {action!r}")
         state = self.state
-        reward, status, frames = env_decide(self._kp, state.player, state.creeps, int(action),
-                                            self.np_random, self._continuing, self._obs,
-                                            self._info, self._seen)
+        reward, status, frames = env_decide_boxed(
+            self._kp, state.player, state.creeps, int(action), self._boxed(self.np_random),
+            self._continuing, self._obs, self._info, self._seen)
         g, b = int(self._info[4]), int(self._info[5])
         state.steps += 1
         if self.params.swap_rewards_at is not None:

@@ -24,6 +24,7 @@ from operator import itemgetter
 import numpy as np
 from numba import njit
 
+from envs.waterworld.rngbox import BoxedRng
 from horde._jit import source_salt
 from horde.agents import AgentConfig, NeoRLAgent, initial_priorities
 from horde.arbiter import act as arbiter_act
@@ -38,12 +39,13 @@ def _build_kernels(salt):
     """The policy's kernels; their numba cache keyed to the horde files they inline."""
 
     @njit(cache=True)
-    def horde_act(obs, w_good, w_bad, eois, q, mi, mf, scales, epsilon, rng, st, kt, nst, es, ek,
+    def horde_act(obs, w_good, w_bad, eois, q, mi, mf, scales, epsilon, box, st, kt, nst, es, ek,
                   qtot, base, num_cells, cell, s_learners, learner_actions, changed):
         """The arbiter's thrust from its observation, and each learner's own greedy thrust.
 
         obs: float64[4 + 3C] the arbiter's observation; eois: float64[C, 3] scratch, filled
-        with (x, y, w) per creep, w = w_good / w_bad by kind; mi, mf: the compiled map
+        with (x, y, w) per creep, w = w_good / w_bad by kind; box: the arbiter's Generator
+        in an ``envs.waterworld.rngbox.RngBox`` (cheap to pass per step); mi, mf: the compiled map
         arrays; st, kt, nst, es, ek, qtot: scratch (written: the maps' streams, the EoIs'
         readings and Q_tot, horde.arbiter.act). Learner i answers
         ``argmax_a Q[s_learners[i], a, cell[i]]`` (lowest thrust on ties, no draw) into
@@ -52,7 +54,7 @@ def _build_kernels(salt):
         """
         salt  # cache key (horde._jit): recompile when an inlined kernel changes
         eois_from_observation(obs, w_good, w_bad, eois)
-        a = arbiter_act(q, mi, mf, obs, eois, scales, epsilon, rng, st, kt, nst, es, ek, qtot)
+        a = arbiter_act(q, mi, mf, obs, eois, scales, epsilon, box.rng, st, kt, nst, es, ek, qtot)
         n = 0
         for i in range(base.shape[0]):
             K = num_cells[i]
@@ -188,6 +190,7 @@ class HordePolicy:
         self._changed = np.zeros(num, dtype=np.int64)
         self._actions = dict.fromkeys(self.agent_names, 0)
         self._qtot = np.zeros(NUM_THRUSTS, dtype=np.float64)
+        self._boxed = BoxedRng()  # the agent's rng, boxed for horde_act (envs.waterworld.rngbox)
         self._s = None  # each one-stream learner's current observation (its state)
         self._ms = None  # each multi-stream learner's observation: int64[L_multi, C]
         self._no_ms = np.zeros((0, self._streams), dtype=np.int64)
@@ -232,7 +235,8 @@ class HordePolicy:
             self.reset(observations)
         a = self.agent
         action, n = horde_act(observations[ARBITER], a.w[0], a.w[1], self._eois,
-                              a.q, a.mi, a.mf, a.scales, a.config.epsilon, a.rng, a._st, a._kt,
+                              a.q, a.mi, a.mf, a.scales, a.config.epsilon, self._boxed(a.rng),
+                              a._st, a._kt,
                               a._nst, a._es, a._ek, self._qtot, self._act_base,
                               self._act_cells, self._act_cell, self._s_act,
                               self._learner_actions, self._changed)
