@@ -194,6 +194,21 @@ def test_sb3_run_through_the_results_layout(ray_session, tmp_path, agent):
     assert np.array_equal(again.reward, d["reward"])
 
 
+@pytest.mark.parametrize("agent", ["dqn", "ppo"])
+def test_sb3_run_under_moving_rewards_swaps_at_the_step(agent):
+    """A swapped SB3 run equals its control (same seed) up to the swap, and pays the other
+    kind after it: a GOOD capture costs reward_bad from then on."""
+    pytest.importorskip("stable_baselines3", reason=SB3_REASON)
+    from experiments.jobs import sb3
+
+    hp = DQNParams() if agent == "dqn" else dataclasses.replace(config.PPOParams(), n_steps=512)
+    swap, steps, seed = 1000, 2000, 3
+    ctl = sb3.run(GP, agent, hp, steps, seed)
+    sw = sb3.run(dataclasses.replace(GP, swap_rewards_at=swap), agent, hp, steps, seed)
+    assert np.array_equal(sw.reward[:swap], ctl.reward[:swap])
+    assert not np.array_equal(sw.reward[swap:], ctl.reward[swap:])
+
+
 def test_sb3_observation_is_scaled_to_about_unit_range():
     pytest.importorskip("stable_baselines3", reason=SB3_REASON)
     from experiments.jobs import sb3
