@@ -33,7 +33,7 @@ from horde.modality import as_specs, maps_name
 from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolutions
 from horde.velocity import VELOCITY_MAX
 
-from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_step_boxed, write_observation
+from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_decide_boxed, write_observation
 from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from, sync_rewards
 from .waterworld.params import GameParams
 from .waterworld.render import BoardView, draw_board
@@ -433,9 +433,9 @@ class WaterWorldHordeEnv(ParallelEnv):
         # The Gymnasium env's compiled step, then the maps' own observation kernel: first
         # of the post-move body (before any new deal: s', what pays), then of the body as
         # observed. Plain calls of the kernels, so no compiled cache here can go stale.
-        reward, status = env_step_boxed(self._kp, self._player, self._creeps, action,
-                                        self._boxed(self._rng), self._continuing, self._obs,
-                                        self._info, self._seen)
+        reward, status, _ = env_decide_boxed(self._kp, self._player, self._creeps, action,
+                                             self._boxed(self._rng), self._continuing, self._obs,
+                                             self._info, self._seen)
         # s': the post-move body and the EoIs as the streams see them, before any new deal;
         # then the body as observed (one compiled call for both: horde.maps.observe_streams)
         body_t = self._body_t

@@ -487,8 +487,14 @@ class NeoRLAgent:
         """Greedy thrust (0 up, 1 left, 2 right, 3 down) by superposition; the fast loop's kernel."""
         obs, eois = self._observed_eois(observation)
         return int(arbiter.act_boxed(self.q, self.mi, self.mf, obs, eois, self.scales,
-                                     self.config.epsilon, self._boxed(self.rng), self._st,
+                                     self.config.epsilon, self.rng_box, self._st,
                                      self._kt, self._nst, self._es, self._ek, self._qtot))
+
+    @property
+    def rng_box(self):
+        """``rng`` boxed for compiled per-step calls (``envs.waterworld.rngbox``; remade if
+        ``rng`` is replaced): what :meth:`act` and the PettingZoo policy pass."""
+        return self._boxed(self.rng)
 
     def begin(self, info=None) -> None:
         """After ``env.reset()``: an oracle reads the rewards the game pays from its info.

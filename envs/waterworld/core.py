@@ -393,12 +393,6 @@ def env_decide_boxed(kp, player, creeps, action, box, continuing, out_obs, out_i
     return env_decide(kp, player, creeps, action, box.rng, continuing, out_obs, out_info, out_seen)
 
 
-@njit(cache=True)
-def env_step_boxed(kp, player, creeps, action, box, continuing, out_obs, out_info, out_seen):
-    """``env_step`` drawing from ``box.rng`` (an ``rngbox.RngBox``: cheap to pass per step)."""
-    return env_step(kp, player, creeps, action, box.rng, continuing, out_obs, out_info, out_seen)
-
-
 @njit(cache=True, inline="always")
 def play_random(kp, player, creeps, steps, rng, num_actions):
     """Game-only loop of ``steps`` decisions under uniformly random actions; returns

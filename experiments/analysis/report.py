@@ -391,10 +391,17 @@ def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
 CLAIM6_FACTOR = 10  # "no retraining": recovery within 1/10 of the time of what cannot re-prioritise
 RECOVERY_GOAL = 2_000  # the issue's goal for learned priorities (docs/moving-rewards.md)
 RECOVERY_DRAWS = 1000
-BASELINES = ("mono", "dqn", "ppo")
-"""Agent kinds (experiments.config.agent_kind) that learn from the reward alone: in the
-moving-rewards experiment they run at ``static`` only (they have no priorities), appear as
-``mono-N7 (static)`` etc., and claim 6 compares learned priorities with them."""
+
+
+def _faster_verdict(learned, other) -> str:
+    """Recovery ``learned`` <= 1/CLAIM6_FACTOR of ``other`` (each (estimate, lo, hi)); holds
+    too when ``other`` never recovers and ``learned`` does (a finite upper bound)."""
+    _, llo, lhi = learned
+    os_, olo, ohi = other
+    if os_ == math.inf:
+        return HOLDS if math.isfinite(lhi) else INCONCLUSIVE
+    return HOLDS if lhi <= olo / CLAIM6_FACTOR else NOT_HOLDS if llo > ohi / CLAIM6_FACTOR \
+        else INCONCLUSIVE
 
 
 def recovery_stats(data: dict[str, AgentData], agent: str, priorities: str) -> dict[str, Any] | None:
@@ -457,15 +464,17 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
                  f"inconclusive if it loses nothing measurable at the swap (the 95% CI of its loss over "
                  f"the first window, control minus swapped, reaches 0): then it had nothing to retrain")
     from experiments.config import agent_kind
+    from experiments.jobs.moving_rewards import REWARD_LEARNERS
 
     found = pairs(data)
     agents = list(dict.fromkeys(a for a, _, _ in found if agent_kind(a) == "neorl"))
     if not agents:
         return _claim(6, statement, criterion, [], missing=["the moving-rewards sweep, `horde run moving-rewards`"])
-    tests, info = [], []
+    tests, info, learned = [], [], {}
     for a in agents:
         st = {p: recovery_stats(data, a, p) for p in ("static", "oracle", "learned")}
         o, lr, sc = st["oracle"], st["learned"], st["static"]
+        learned[a] = lr
         if o is not None:
             _, lo, hi = o["recovery"]
             tests.append({"test": f"recovery of {a} (oracle) <= {RECOVERY_GOAL:,} steps",
@@ -473,12 +482,8 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
                           "ci95": [lo, hi], "verdict": _at_most_verdict(lo, hi, RECOVERY_GOAL)})
         if lr is not None and sc is not None:
             ls, llo, lhi = lr["recovery"]
-            ss, slo, shi = sc["recovery"]
-            if ss == math.inf:
-                v = HOLDS if math.isfinite(lhi) else INCONCLUSIVE
-            else:
-                v = HOLDS if lhi <= slo / CLAIM6_FACTOR else NOT_HOLDS if llo > shi / CLAIM6_FACTOR \
-                    else INCONCLUSIVE
+            ss = sc["recovery"][0]
+            v = _faster_verdict(lr["recovery"], sc["recovery"])
             tests.append({"test": f"recovery of {a} (learned) <= 1/{CLAIM6_FACTOR} of {a} (static) "
                                   f"({'never' if ss == math.inf else f'{ss:,.0f}'})",
                           "key": f"recovery (learned) <= 1/{CLAIM6_FACTOR} recovery (static)",
@@ -490,19 +495,18 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
             info.append({"test": f"(goal, not the claim) {a} (learned) recovers within {RECOVERY_GOAL:,} steps: "
                                  f"{_at_most_verdict(llo, lhi, RECOVERY_GOAL)}",
                          "estimate": lr["recovery"][0], "ci95": [llo, lhi], "verdict": "n/a"})
-    baselines = list(dict.fromkeys(x for x, _, _ in found if agent_kind(x) in BASELINES))
+    baselines = list(dict.fromkeys(x for x, _, _ in found if agent_kind(x) in REWARD_LEARNERS))
     for b in baselines:
         pb = next(p for x, p, _ in found if x == b)
         rb = recovery_stats(data, b, pb)
         info += _recovery_info(data, b, pb, rb)
         for a in agents:
-            lr = recovery_stats(data, a, "learned")
+            lr = learned[a]
             if rb is None or lr is None:
                 continue
             ls, llo, lhi = lr["recovery"]
-            bs, blo, bhi = rb["recovery"]
-            v = (HOLDS if math.isfinite(lhi) else INCONCLUSIVE) if bs == math.inf else \
-                HOLDS if lhi <= blo / CLAIM6_FACTOR else NOT_HOLDS if llo > bhi / CLAIM6_FACTOR else INCONCLUSIVE
+            bs = rb["recovery"][0]
+            v = _faster_verdict(lr["recovery"], rb["recovery"])
             # A baseline that loses nothing measurable at the swap had nothing to retrain: its
             # recovery is noise around its control, and the comparison says nothing.
             unharmed = not rb["first_window_loss"][1] > 0
@@ -517,7 +521,8 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
                           "estimate": ls, "ci95": [llo, lhi], "verdict": v})
     if not baselines:
         info.append({"test": f"recovery (learned) <= 1/{CLAIM6_FACTOR} of the monolithic learner's: pending "
-                             f"(no {'/'.join(BASELINES)} runs in the experiment; their issue adds them)",
+                             f"(no {'/'.join(REWARD_LEARNERS)} runs in the experiment: add mono-N7 to "
+                             f"--agents)",
                      "estimate": math.nan, "ci95": [math.nan, math.nan], "verdict": "n/a"})
     verdict = combine(t["verdict"] for t in tests)
     if not baselines and verdict == HOLDS:

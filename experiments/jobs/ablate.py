@@ -732,11 +732,9 @@ def register(subparsers) -> None:
     p.add_argument("--steps", type=int, metavar="T", help="decisions per run (default 150000)")
     p.add_argument("--seed", type=int, metavar="S", help="experiment seed, the same for every cause (default 0)")
     p.add_argument("--out", metavar="DIR", help="ablation directory (default results/ablate)")
-    p.add_argument("--workers", type=int, metavar="W", help="Ray workers (default: all CPUs)")
-    p.add_argument("--address", metavar="ADDR", help="join this Ray cluster instead of starting one")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_items",
                    help="a run parameter for every cause and the baseline")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    batch.add_ray_arguments(p)
     p.set_defaults(func=cmd_ablate)
 
     r = subparsers.add_parser(

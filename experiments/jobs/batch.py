@@ -460,18 +460,24 @@ Config keys for --set KEY=VALUE and TOML files:
 """ + describe_fields()
 
 
-def add_config_arguments(p: argparse.ArgumentParser) -> None:
-    """The flags shared by `horde run` and `horde reproduce`."""
+def add_ray_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of every Ray job: --workers, --address, --no-progress."""
     p.add_argument("--workers", type=int, metavar="W",
                    help="runs in flight at once (and CPUs of a local Ray instance); default: all CPUs")
     p.add_argument("--address", metavar="ADDR",
                    help="join this Ray cluster ('auto', 'HOST:6379', 'ray://...'); default: fresh local instance")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_config_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags shared by `horde run`, `horde reproduce` and `horde sweep`: the Ray flags and
+    --set, --config, --checkpoint."""
+    add_ray_arguments(p)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_items",
                    help="override a config field (repeatable); keys are listed below")
     p.add_argument("--config", metavar="FILE.toml", help="TOML file of config overrides (top-level keys)")
     p.add_argument("--checkpoint", action="store_true",
                    help="also save each run's trained agent as OUT/<agent>/run_<i>.agent.npz")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def config_from_args(experiment: str, args: argparse.Namespace) -> ExperimentConfig:

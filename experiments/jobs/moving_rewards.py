@@ -176,10 +176,12 @@ def pairs(data: dict[str, Any]) -> list[tuple[str, str, str]]:
 
 
 # --------------------------------------------------------------------------- the job
-PRIORITY_FREE = ("brownian", "mono", "dqn", "ppo")
-"""Agent kinds (experiments.config.agent_kind) that learn from the reward alone and have no
-priorities: they run once per swap setting, at ``priorities=static``, and the report names
-them ``mono-N7 (static)`` etc."""
+REWARD_LEARNERS = ("mono", "dqn", "ppo")
+"""Agent kinds (experiments.config.agent_kind) that learn from the reward alone: claim 6
+compares learned priorities with them (experiments.analysis.report)."""
+PRIORITY_FREE = ("brownian", *REWARD_LEARNERS)
+"""Agent kinds without priorities: they run once per swap setting, at ``priorities=static``,
+and the report names them ``mono-N7 (static)`` etc."""
 
 
 def agents_at(point) -> list[str]:

@@ -24,7 +24,6 @@ from operator import itemgetter
 import numpy as np
 from numba import njit
 
-from envs.waterworld.rngbox import BoxedRng
 from horde._jit import source_salt
 from horde.agents import AgentConfig, NeoRLAgent, initial_priorities
 from horde.arbiter import act as arbiter_act
@@ -190,7 +189,6 @@ class HordePolicy:
         self._changed = np.zeros(num, dtype=np.int64)
         self._actions = dict.fromkeys(self.agent_names, 0)
         self._qtot = np.zeros(NUM_THRUSTS, dtype=np.float64)
-        self._boxed = BoxedRng()  # the agent's rng, boxed for horde_act (envs.waterworld.rngbox)
         self._s = None  # each one-stream learner's current observation (its state)
         self._ms = None  # each multi-stream learner's observation: int64[L_multi, C]
         self._no_ms = np.zeros((0, self._streams), dtype=np.int64)
@@ -235,7 +233,7 @@ class HordePolicy:
             self.reset(observations)
         a = self.agent
         action, n = horde_act(observations[ARBITER], a.w[0], a.w[1], self._eois,
-                              a.q, a.mi, a.mf, a.scales, a.config.epsilon, self._boxed(a.rng),
+                              a.q, a.mi, a.mf, a.scales, a.config.epsilon, a.rng_box,
                               a._st, a._kt,
                               a._nst, a._es, a._ek, self._qtot, self._act_base,
                               self._act_cells, self._act_cell, self._s_act,

@@ -146,19 +146,16 @@ def run(game_params: GameParams, agent: str, hp: DQNParams | PPOParams, steps: i
     ``seconds`` is the wall time of building the model and learning; ``cpu_seconds``
     (an attribute set on the result) the CPU time of the same, in this process.
     """
-    from experiments.jobs.run import RunResult
+    from experiments.jobs.run import RunResult, check_run_arguments
 
     if agent not in ("dqn", "ppo"):
         raise ValueError(f"agent {agent!r}: the SB3 baselines are 'dqn' and 'ppo'")
     expected = DQNParams if agent == "dqn" else PPOParams
     if not isinstance(hp, expected):
         raise ValueError(f"{agent} needs {expected.__name__}, got {type(hp).__name__}")
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+    steps = check_run_arguments(game_params, steps, seed)  # as every run loop's (int8 rewards too)
+    if steps < 1:
         raise ValueError(f"steps must be an int >= 1, got {steps!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
-    if game_params.noop:
-        raise ValueError("the baselines use the four thrusts only: run with noop=False")
     hp.validate()
     sb3, torch = require_sb3()
     from stable_baselines3.common.callbacks import BaseCallback
