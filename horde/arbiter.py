@@ -186,7 +186,7 @@ def _build_superposition(salt):
     def q_total(q, mi, es, ek, eois, scales, out):
         """Q_tot(s, ·) into out: float64[4].
 
-        q: float32[total] flat tables; mi: int64[M, 6] compiled map arrays (horde.maps);
+        q: float32[total] flat tables; mi: int64[M, 7] compiled map arrays (horde.maps);
         es, ek: int64[M, C] the state row and target column each EoI reads in each map
         (horde.maps.observe_eois); eois: float64[C, >=3] rows (x, y, w); scales: float64[M].
         """
