@@ -5,6 +5,7 @@ import warnings
 import numpy as np
 import pettingzoo
 import pytest
+from packaging.version import Version
 from gymnasium import spaces
 from pettingzoo.test import (api_test, max_cycles_test, parallel_api_test, parallel_seed_test,
                              render_test)
@@ -21,6 +22,10 @@ EXPECTED_API_WARNINGS = {
     "The class of observation spaces is different between two agents",
     "Agents have different observation space sizes",
     "Observations have different number of dimensions",
+    # A learner observing cell 0 (the top-left cell; for an object-vector learner of one
+    # creep, its one stream there) sees an all-zero array: a valid observation, which
+    # api_test warns about whenever its random play happens to put it there.
+    "Observation numpy array is all zeros.",
 }
 
 
@@ -140,11 +145,26 @@ def test_same_seed_same_500_steps_different_seed_differs():
     assert sum(x != y for x, y in zip(a, c)) > 400
 
 
-def test_pettingzoo_parallel_seed_test():  # one step only (pitfalls.md): a smoke test
+def test_pettingzoo_parallel_seed_test():
+    """PettingZoo's seed test on two 588-agent envs, to truncation at 200 cycles.
+
+    PettingZoo 1.27's test stopped after one step; 1.28 steps until every agent is done,
+    which at the env's default ``max_cycles`` (150,000) takes hours: give it a short episode.
+    """
+    cycles = []
+
+    def short_env():
+        env = WaterWorldHordeEnv(max_cycles=200)
+        cycles.append(env)
+        return env
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        parallel_seed_test(WaterWorldHordeEnv)
+        parallel_seed_test(short_env)
     assert [str(w.message) for w in caught] == []
+    # both envs were stepped: from 1.28 on to truncation, under 1.27 one step
+    stepped = 200 if Version(pettingzoo.__version__) >= Version("1.28") else 1
+    assert [env._cycles for env in cycles] == [stepped, stepped]
 
 
 def test_reset_with_the_same_seed_replays_and_no_seed_continues():
