@@ -12,13 +12,26 @@ bootstrap uses a fixed seed, so the report is a pure function of the files.
 Statistics per agent (``R`` runs of ``T`` steps; a run's numbers first, then
 mean and 95% t-interval over runs):
 - ``total``: reward accumulated over the run;
-- ``early_per_step``: mean reward per step over the first 10% of steps
-  (learning speed "at first");
+- ``reward_10k``, ``reward_30k``: reward earned in the first 10,000 and 30,000
+  steps (learning speed "at first", in reward; nan for shorter runs);
+- ``early_per_step``: mean reward per step over the first 10% of steps;
 - ``last10_per_step``: mean reward per step over the last 10% of steps (the
   level reached);
-- ``t50_steps``: steps until the run-averaged reward per step (blocks of T/150
-  steps, moving average of 5 blocks) first reaches half its own final level
-  (``last10_per_step``); interval by bootstrap over runs.
+- ``steps to the level``: per run, the first step (every 1,000 steps) at which
+  the run's reward rate over the trailing ``SPEED_WINDOW`` steps reaches a level
+  common to all agents compared (by default half the best final rate among the
+  agents of the same results directory); runs that never reach it are
+  right-censored at their last step.  The median is the Kaplan-Meier median with
+  a bootstrap 95% interval (``never`` when fewer than half the runs reach the
+  level), and the report says how many runs never reached it.  An agent that
+  does not learn cannot win this measure: it does not reach the level.
+
+Differences between two agents get their own interval (Welch's, or a bootstrap
+of the difference or ratio); two samples are paired over run index only when
+their runs share their seeds (``run_seed(S, A, i)`` depends on the agent, so two
+agents of one experiment never do).  Each claim states its tests, the rule
+that combines them, and *alternative readings*: other reasonable tests of the
+same sentence with their verdicts, reported beside the claim's and not part of it.
 
 Claim 6 (moving rewards, docs/moving-rewards.md) reads a moving-rewards sweep
 (``horde run moving-rewards``): its agents appear as ``<agent> (<priorities>)`` and
@@ -39,16 +52,36 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
-from experiments.analysis.stats import bootstrap_ci, diff_ci, mean_ci, sum_diff_ci
+from experiments.analysis.stats import (bootstrap_ci, bootstrap_interval, bootstrap_ratio_ci, diff_ci,
+                                        goal_verdict, km_median, km_median_ci, km_median_ratio, mean_ci,
+                                        sum_diff_ci, time_to_level)
 
 EARLY_FRACTION = 0.1
 LATE_FRACTION = 0.1
-T50_BLOCKS = 150
-T50_SMOOTH = 5
-CLAIM3_MARGIN = 1.5  # "about as fast": the t50 ratio within [1/1.5, 1.5]
+EARLY_STEPS = (10_000, 30_000)  # "at first", in reward: the reward earned in the first n steps
+SPEED_WINDOW = 30_000
+"""Trailing window (steps) of the reward rate whose first passage of a level is a run's speed.
+
+Why 30,000: a run's reward is sparse (a capture every ~27 steps under random
+thrusts, +-1 each), so the rate over W steps of a non-learner has a standard
+deviation of about sqrt(0.0375 / W) per step: 0.0011 at W = 30,000, so the levels
+of the paper's experiments (about 0.004: half of N10's or N30's final rate) lie
+about 3 standard deviations above Brownian motion's 0.0006 and it passes them by
+chance in a few runs in a hundred.  At W = 20,000 that is 15-20 runs in a hundred,
+at 10,000 most of them.  The window reaches back before step 0 as steps paying 0,
+so the measure has no floor at W: a run that earns the level's worth of a window
+in its first 5,000 steps is timed at 5,000.
+"""
+SPEED_EVERY = 1_000  # the rate is evaluated every 1,000 steps
+SPEED_FRACTION = 0.5  # the level: half the best final rate (last 10% of steps) among the agents compared
+CLAIM3_MARGIN = 1.5  # "about as fast": the ratio of median steps to the level within [1/1.5, 1.5]
+CLAIM3_ALT_MARGIN = 2.0  # the alternative band: within a factor 2
+CLAIM3_ALT_FRACTION = 0.25  # the alternative level: a quarter of the better final rate
 CLAIM5_TARGET = 3.5
 CLAIM5_TOLERANCE = 0.25  # "about 3.5": within ±25%, i.e. [2.625, 4.375]
+CLAIM5_ALT_TOLERANCE = 0.5  # the alternative band: within ±50%, i.e. [1.75, 5.25]
 CLAIM1_NEAR_ZERO = 0.1  # Brownian "around 0": |total| <= 10% of the weakest neoRL agent's total
+CLAIM1_FAR = 10.0  # the alternative reading of "far more": at least 10 times Brownian's total
 SINGLE = ("N10", "N30", "N50", "N70", "N90")
 MULTI = "N3+N7+N23"
 LAYERS = ("N3", "N7", "N23")
@@ -66,6 +99,8 @@ class AgentData:
     source: str
     swap_rewards_at: int | None = None
     """The step the rewards swapped at in these runs (moving rewards), None: never."""
+    seeds: np.ndarray | None = None
+    """int64[R]: each run's seed (from its file), None when not known."""
 
     @property
     def runs(self) -> int:
@@ -89,11 +124,35 @@ class AgentData:
     def last10(self) -> np.ndarray:
         return self.window_per_step(1.0 - LATE_FRACTION, 1.0)
 
-    def blocks(self, n: int = T50_BLOCKS) -> np.ndarray:
+    def blocks(self, n: int = 150) -> np.ndarray:
         """float64[R, n]: mean reward per step in n equal blocks (the tail of T % n steps dropped)."""
         n = min(n, self.steps)
         b = self.steps // n
         return self.reward[:, : n * b].reshape(self.runs, n, b).mean(axis=2, dtype=np.float64)
+
+    def first(self, n: int) -> np.ndarray:
+        """Per run: reward earned in the first ``n`` steps (nan for runs shorter than n)."""
+        if self.steps < n:
+            return np.full(self.runs, math.nan)
+        return self.reward[:, :n].sum(axis=1, dtype=np.int64).astype(np.float64)
+
+    def times_to(self, level: float, window: int = SPEED_WINDOW) -> np.ndarray:
+        """float64[R, 2]: per run (steps to ``level``, reached 1 / censored 0); stats.time_to_level."""
+        t, hit = time_to_level(self.reward, level, window, SPEED_EVERY)
+        return np.column_stack([t, hit.astype(np.float64)])
+
+
+def paired(a: AgentData, b: AgentData) -> bool:
+    """Whether run i of ``a`` and run i of ``b`` share their seeds (then a bootstrap pairs them)."""
+    return (a.seeds is not None and b.seeds is not None and a.seeds.shape == b.seeds.shape
+            and a.runs == b.runs and bool(np.array_equal(a.seeds, b.seeds)))
+
+
+def speed_level(data: dict[str, AgentData], names: Iterable[str], fraction: float = SPEED_FRACTION) -> float:
+    """The level of the speed measure for ``names``: ``fraction`` of the best mean final rate among them."""
+    finals = [float(data[n].last10().mean()) for n in names if n in data]
+    best = max(finals, default=math.nan)
+    return fraction * best if best > 0 else math.nan
 
 
 def find_results(paths: Iterable[str | Path]) -> tuple[list[Path], dict[str, str]]:
@@ -161,7 +220,8 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
     unique = {d.resolve(): d for d in reversed(experiment_dirs(paths))}  # the first spelling kept
     for d in reversed(list(unique.values())):
         for agent in store.list_agents(d):
-            a = AgentData(agent, store.load_agent(d, agent)["reward"], str(d))
+            loaded = store.load_agent(d, agent)
+            a = AgentData(agent, loaded["reward"], str(d), seeds=np.asarray(loaded["seed"], np.int64))
             if agent in data:
                 clashes.setdefault(agent, [data[agent]]).append(a)
             else:
@@ -184,28 +244,38 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
 
 
 # --------------------------------------------------------------------------- statistics
-def t50_of(blocks: np.ndarray, steps_per_block: float) -> float:
-    """Steps until the mean curve of ``blocks`` (moving average) first reaches half its final level."""
-    curve = blocks.mean(axis=0)
-    k = min(T50_SMOOTH, curve.size)
-    smooth = np.convolve(curve, np.ones(k) / k, mode="valid")  # smooth[j] ends at block j + k - 1
-    final = curve[-max(1, int(round(LATE_FRACTION * curve.size))):].mean()
-    if not final > 0:
-        return math.nan
-    hit = np.nonzero(smooth >= 0.5 * final)[0]
-    return float((hit[0] + k) * steps_per_block) if hit.size else math.nan
+def speed_stats(a: AgentData, level: float) -> dict[str, Any]:
+    """Steps to ``level`` (Kaplan-Meier median, bootstrap CI) and how many runs never reach it."""
+    if not math.isfinite(level):
+        return {"level": level, "median": math.nan, "ci95": [math.nan, math.nan], "never": a.runs,
+                "runs": a.runs}
+    tr = a.times_to(level)
+    m, lo, hi = km_median_ci(tr[:, 0], tr[:, 1] > 0)
+    return {"level": level, "median": m, "ci95": [lo, hi], "never": int((tr[:, 1] == 0).sum()), "runs": a.runs}
 
 
-def agent_stats(a: AgentData) -> dict[str, Any]:
+def agent_stats(a: AgentData, level: float = math.nan) -> dict[str, Any]:
+    """One agent's row; ``level``: the speed measure's level (nan: not measured)."""
     tot, early, last = mean_ci(a.totals()), mean_ci(a.early()), mean_ci(a.last10())
-    blocks = a.blocks()
-    spb = a.steps / blocks.shape[1]
-    t50 = bootstrap_ci(lambda b: t50_of(b, spb), blocks)
-    return {"runs": a.runs, "steps": a.steps, "source": a.source,
-            "total_mean": tot[0], "total_ci95": [tot[1], tot[2]],
-            "early_per_step": early[0], "early_ci95": [early[1], early[2]],
-            "last10_per_step": last[0], "last10_ci95": [last[1], last[2]],
-            "t50_steps": t50[0], "t50_ci95": [t50[1], t50[2]]}
+    out = {"runs": a.runs, "steps": a.steps, "source": a.source,
+           "total_mean": tot[0], "total_ci95": [tot[1], tot[2]]}
+    for n in EARLY_STEPS:
+        m, lo, hi = mean_ci(a.first(n)) if a.steps >= n else (math.nan,) * 3
+        out[f"reward_{n // 1000}k"], out[f"reward_{n // 1000}k_ci95"] = m, [lo, hi]
+    sp = speed_stats(a, level)
+    out.update({"early_per_step": early[0], "early_ci95": [early[1], early[2]],
+                "last10_per_step": last[0], "last10_ci95": [last[1], last[2]],
+                "speed_level": sp["level"], "steps_to_level": sp["median"], "steps_to_level_ci95": sp["ci95"],
+                "never_reached": sp["never"]})
+    return out
+
+
+def source_levels(data: dict[str, AgentData]) -> dict[str, float]:
+    """The agent table's speed level per results directory: half the best final rate of its agents."""
+    by_source: dict[str, list[str]] = {}
+    for n, a in data.items():
+        by_source.setdefault(a.source, []).append(n)
+    return {src: speed_level(data, names) for src, names in by_source.items()}
 
 
 def greater(label_a: str, a: np.ndarray, label_b: str, b: np.ndarray, what: str) -> dict[str, Any]:
@@ -222,14 +292,22 @@ def _interval_verdict(lo: float, hi: float, threshold: float) -> str:
 
 
 def _within_verdict(lo: float, hi: float, low: float, high: float) -> str:
-    """Interval inside [low, high]: holds; disjoint from it: does not hold; else inconclusive."""
-    if not (math.isfinite(lo) and math.isfinite(hi)):
+    """Interval inside [low, high]: holds; disjoint from it: does not hold; else inconclusive.
+
+    An infinite end (a time never reached) is a value: [2, inf] is disjoint from [0.67, 1.5].
+    """
+    if math.isnan(lo) or math.isnan(hi):
         return INCONCLUSIVE
     if low <= lo and hi <= high:
         return HOLDS
     if hi < low or lo > high:
         return NOT_HOLDS
     return INCONCLUSIVE
+
+
+def _goal_as_verdict(goal: str) -> str:
+    """A goal's met / not met / inconclusive (stats.goal_verdict) as a test's verdict."""
+    return {"met": HOLDS, "not met": NOT_HOLDS}.get(goal, INCONCLUSIVE)
 
 
 def combine(verdicts: Iterable[str]) -> str:
@@ -241,13 +319,24 @@ def combine(verdicts: Iterable[str]) -> str:
     return HOLDS if all(v == HOLDS for v in vs) else INCONCLUSIVE
 
 
-def _claim(number: int, statement: str, criterion: str, tests: list[dict[str, Any]],
-           verdict: str | None = None, missing: list[str] | None = None) -> dict[str, Any]:
-    if missing:
-        return {"claim": number, "statement": statement, "criterion": criterion, "tests": [],
-                "verdict": f"{INCONCLUSIVE} (agents missing: {', '.join(missing)})"}
-    return {"claim": number, "statement": statement, "criterion": criterion, "tests": tests,
+RULE_ALL = ("holds if every test holds, does not hold if any test does not hold, inconclusive otherwise")
+
+
+def _alternative(reading: str, why: str, tests: list[dict[str, Any]], verdict: str | None = None) -> dict[str, Any]:
+    """Another reasonable test of the same sentence: its rows and the verdict they give (RULE_ALL)."""
+    return {"reading": reading, "why": why, "tests": tests,
             "verdict": verdict if verdict is not None else combine(t["verdict"] for t in tests)}
+
+
+def _claim(number: int, statement: str, criterion: str, tests: list[dict[str, Any]],
+           verdict: str | None = None, missing: list[str] | None = None, rule: str = RULE_ALL,
+           alternatives: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    if missing:
+        return {"claim": number, "statement": statement, "criterion": criterion, "rule": rule, "tests": [],
+                "alternatives": [], "verdict": f"{INCONCLUSIVE} (agents missing: {', '.join(missing)})"}
+    return {"claim": number, "statement": statement, "criterion": criterion, "rule": rule, "tests": tests,
+            "alternatives": alternatives or [],
+            "verdict": verdict if verdict is not None else combine(t["verdict"] for t in tests if t["verdict"] != "n/a")}
 
 
 def _same_steps(data: dict[str, AgentData], names: Iterable[str]) -> bool:
@@ -256,38 +345,98 @@ def _same_steps(data: dict[str, AgentData], names: Iterable[str]) -> bool:
 
 def _steps_differ(number, statement, criterion, data, names):
     steps = ", ".join(f"{n}: {data[n].steps}" for n in names)
-    return {"claim": number, "statement": statement, "criterion": criterion, "tests": [],
-            "verdict": f"{INCONCLUSIVE} (runs of different lengths: {steps})"}
+    return {"claim": number, "statement": statement, "criterion": criterion, "rule": RULE_ALL, "tests": [],
+            "alternatives": [], "verdict": f"{INCONCLUSIVE} (runs of different lengths: {steps})"}
+
+
+def _groups(*agents: AgentData) -> list[int]:
+    """Bootstrap groups (stats.bootstrap_values) of agents' samples: runs sharing seeds are paired."""
+    groups: list[int] = []
+    for i, a in enumerate(agents):
+        groups.append(next((groups[j] for j in range(i) if paired(agents[j], a)), i))
+    return groups
+
+
+def ratio_within(label: str, a: AgentData, xa: np.ndarray, b: AgentData, xb: np.ndarray, low: float,
+                 high: float, key: str | None = None) -> dict[str, Any]:
+    """mean(xa) / mean(xb) (bootstrap CI, paired if the runs share seeds) inside [low, high]."""
+    r, lo, hi = bootstrap_ratio_ci(xa, xb, paired=paired(a, b))
+    return {"test": f"{label} within [{low:.3g}, {high:.3g}]", "key": key or label, "estimate": r,
+            "ci95": [lo, hi], "verdict": _within_verdict(lo, hi, low, high)}
+
+
+def speed_ratio(a: AgentData, b: AgentData, level: float, low: float, high: float,
+                label: str | None = None) -> dict[str, Any]:
+    """Kaplan-Meier median steps to ``level`` of a over b (bootstrap CI) inside [low, high]."""
+    ta, tb = a.times_to(level), b.times_to(level)
+    r, lo, hi = bootstrap_interval(km_median_ratio, ta, tb, groups=_groups(a, b))
+    label = label or f"steps to {level:.3g} per step: {a.name} / {b.name}"
+    return {"test": f"{label} within [{low:.3g}, {high:.3g}]", "key": f"steps to the level: {a.name} / {b.name}",
+            "estimate": r, "ci95": [lo, hi], "verdict": _within_verdict(lo, hi, low, high), "level": level,
+            "steps": {a.name: km_median(ta[:, 0], ta[:, 1] > 0), b.name: km_median(tb[:, 0], tb[:, 1] > 0)},
+            "never": {a.name: int((ta[:, 1] == 0).sum()), b.name: int((tb[:, 1] == 0).sum())}}
+
+
+def _speed_info(a: AgentData, level: float) -> dict[str, Any]:
+    sp = speed_stats(a, level)
+    return {"test": f"(for information) {a.name}: median steps to {level:.3g} per step "
+                    f"(never reached: {sp['never']} of {sp['runs']} runs)",
+            "estimate": sp["median"], "ci95": sp["ci95"], "verdict": "n/a"}
 
 
 # --------------------------------------------------------------------------- claims
+def _near_zero(b: np.ndarray, reference: float, whose: str) -> dict[str, Any]:
+    """Brownian's mean total 'around 0': its 95% CI within ±CLAIM1_NEAR_ZERO of ``reference``."""
+    m, lo, hi = mean_ci(b)
+    bound = CLAIM1_NEAR_ZERO * reference
+    far = max(abs(lo), abs(hi)) if math.isfinite(lo) else math.nan
+    near = 0.0 if (math.isfinite(lo) and lo <= 0 <= hi) else min(abs(lo), abs(hi)) if math.isfinite(lo) else math.nan
+    if not math.isfinite(far) or not bound > 0:
+        v = INCONCLUSIVE
+    else:
+        v = HOLDS if far <= bound else NOT_HOLDS if near > bound else INCONCLUSIVE
+    name = f"|total(brownian)| <= {CLAIM1_NEAR_ZERO:.0%} of {whose}"
+    # "key": the test's name without this run's bound, the same wherever the claim is checked
+    return {"test": f"{name} ({bound:.1f})", "key": name, "estimate": m, "ci95": [lo, hi], "verdict": v}
+
+
 def claim1(data: dict[str, AgentData]) -> dict[str, Any]:
     statement = "Every neoRL agent accumulates far more reward than Brownian motion, which fluctuates around 0."
     others = [n for n in data if n != "brownian" and n in SINGLE] or [n for n in data if n != "brownian"]
     criterion = (f"for every neoRL agent X of experiment 1 (else every one present): total(X) > total(brownian) "
                  f"(Welch 95% CI of the difference above 0); and Brownian 'around 0': the 95% CI of its mean "
-                 f"total lies within ±{CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL agent's mean total")
+                 f"total lies within ±{CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL agent's mean total (the "
+                 f"claim says 'every' agent, so the weakest is the one that binds)")
     missing = [n for n in ["brownian"] if n not in data] + ([] if others else ["a neoRL agent"])
     if missing:
         return _claim(1, statement, criterion, [], missing=missing)
     if not _same_steps(data, ["brownian"] + others):
         return _steps_differ(1, statement, criterion, data, ["brownian"] + others)
     b = data["brownian"].totals()
-    tests = [greater(x, data[x].totals(), "brownian", b, "total reward") for x in others]
-    weakest = min(float(data[x].totals().mean()) for x in others)
+    more = [greater(x, data[x].totals(), "brownian", b, "total reward") for x in others]
+    means = {x: float(data[x].totals().mean()) for x in others}
+    weakest, best = min(others, key=means.get), max(others, key=means.get)
+    tests = more + [_near_zero(b, means[weakest], "the weakest neoRL total")]
     m, lo, hi = mean_ci(b)
-    bound = CLAIM1_NEAR_ZERO * weakest
-    far = max(abs(lo), abs(hi)) if math.isfinite(lo) else math.nan
-    near = 0.0 if (math.isfinite(lo) and lo <= 0 <= hi) else min(abs(lo), abs(hi)) if math.isfinite(lo) else math.nan
-    if not math.isfinite(far) or bound <= 0:
-        v = INCONCLUSIVE
-    else:
-        v = HOLDS if far <= bound else NOT_HOLDS if near > bound else INCONCLUSIVE
-    near_zero = f"|total(brownian)| <= {CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL total"
-    # "key": the test's name without this run's bound, the same wherever the claim is checked
-    tests.append({"test": f"{near_zero} ({bound:.1f})", "key": near_zero,
-                  "estimate": m, "ci95": [lo, hi], "verdict": v})
-    return _claim(1, statement, criterion, tests)
+    drift = {"test": "brownian's mean total is 0 (does not hold if its CI excludes 0; a CI holding 0 "
+                     "cannot show it is 0: inconclusive)", "key": "brownian's mean total is 0",
+             "estimate": m, "ci95": [lo, hi], "verdict": NOT_HOLDS if lo > 0 or hi < 0 else INCONCLUSIVE}
+    far = []
+    for x in others:
+        r, rlo, rhi = bootstrap_ratio_ci(data[x].totals(), b, paired=paired(data[x], data["brownian"]))
+        far.append({"test": f"total({x}) / total(brownian) >= {CLAIM1_FAR:g}", "estimate": r, "ci95": [rlo, rhi],
+                    "verdict": _goal_as_verdict(goal_verdict(rlo, rhi, CLAIM1_FAR))})
+    alts = [
+        _alternative(f"'around 0' against the best agent ({best}) instead of the weakest",
+                     "'around 0' relative to what the agents earn; the best agent sets the scale of the figure",
+                     more + [_near_zero(b, means[best], f"the best neoRL total ({best})")]),
+        _alternative("'around 0' as no drift: Brownian's mean total is 0",
+                     "the literal reading, with no reference to the agents",
+                     more + [drift]),
+        _alternative(f"'far more' as at least {CLAIM1_FAR:g} times Brownian's total, for every agent",
+                     "'far' read as an order of magnitude", far + tests[-1:]),
+    ]
+    return _claim(1, statement, criterion, tests, alternatives=alts)
 
 
 def _single_present(data):
@@ -307,14 +456,21 @@ def claim2(data: dict[str, AgentData]) -> dict[str, Any]:
         return _claim(2, statement, criterion, [], missing=missing)
     if not _same_steps(data, present):
         return _steps_differ(2, statement, criterion, data, present)
-    tests = [greater(lo_, data[lo_].early(), hi_, data[hi_].early(), "early reward per step")
+    early = [greater(lo_, data[lo_].early(), hi_, data[hi_].early(), "early reward per step")
              for lo_, hi_ in zip(present, present[1:])]
     best = max(present[1:], key=lambda n: float(data[n].last10().mean()))
-    tests.append(greater(best, data[best].last10(), present[0], data[present[0]].last10(),
-                         "final reward per step (last 10%)"))
-    tests += [greater("N50", data["N50"].totals(), x, data[x].totals(), "total reward")
-              for x in present if x != "N50"]
-    c = _claim(2, statement, criterion, tests)
+    rest = [greater(best, data[best].last10(), present[0], data[present[0]].last10(),
+                    "final reward per step (last 10%)")]
+    rest += [greater("N50", data["N50"].totals(), x, data[x].totals(), "total reward")
+             for x in present if x != "N50"]
+    alts = []
+    n0 = EARLY_STEPS[0]
+    if data[present[0]].steps >= n0:
+        first = [greater(lo_, data[lo_].first(n0), hi_, data[hi_].first(n0), f"reward in the first {n0:,} steps")
+                 for lo_, hi_ in zip(present, present[1:])]
+        alts.append(_alternative(f"'at first' as the reward of the first {n0:,} steps (not the first 10%)",
+                                 "a window fixed in steps, the same whatever the run's length", first + rest))
+    c = _claim(2, statement, criterion, early + rest, alternatives=alts)
     if missing:
         c["verdict"] += f" (partial: {', '.join(missing)} missing)"
     return c
@@ -323,26 +479,37 @@ def claim2(data: dict[str, AgentData]) -> dict[str, Any]:
 def claim3(data: dict[str, AgentData]) -> dict[str, Any]:
     statement = "N70 (4,900 cells) learns about as fast as N10 (100 cells)."
     lo_m, hi_m = 1 / CLAIM3_MARGIN, CLAIM3_MARGIN
-    criterion = (f"speed = t50, the steps until the run-averaged reward per step first reaches half of the "
-                 f"agent's own final level (last 10% of steps); holds if the bootstrap 95% CI of "
-                 f"t50(N70) / t50(N10) lies within [{lo_m:.2f}, {hi_m:.2f}], does not hold if it lies outside")
+    criterion = (f"speed = steps until a run's reward rate over the trailing {SPEED_WINDOW:,} steps (evaluated "
+                 f"every {SPEED_EVERY:,} steps) first reaches a level common to both agents, "
+                 f"{SPEED_FRACTION:.0%} of the better final rate (last 10% of steps) of N10 and N70; runs "
+                 f"that never reach it are right-censored, and the speed of an agent is the Kaplan-Meier "
+                 f"median over its runs; holds if the bootstrap 95% CI of median(N70) / median(N10) lies "
+                 f"within [{lo_m:.2f}, {hi_m:.2f}] ('about': within a factor {CLAIM3_MARGIN:g} either way), "
+                 f"does not hold if it lies outside")
     missing = [n for n in ("N10", "N70") if n not in data]
     if missing:
         return _claim(3, statement, criterion, [], missing=missing)
     a, b = data["N70"], data["N10"]
     if a.steps != b.steps:
         return _steps_differ(3, statement, criterion, data, ["N70", "N10"])
-    ba, bb = a.blocks(), b.blocks()
-    spb = a.steps / ba.shape[1]
-
-    def ratio(x, y):
-        ty = t50_of(y, spb)
-        return t50_of(x, spb) / ty if ty and math.isfinite(ty) else math.nan
-
-    r, lo, hi = bootstrap_ci(ratio, ba, bb)
-    tests = [{"test": "t50(N70) / t50(N10)", "estimate": r, "ci95": [lo, hi],
-              "verdict": _within_verdict(lo, hi, lo_m, hi_m)}]
-    return _claim(3, statement, criterion, tests)
+    level = speed_level(data, ("N10", "N70"))
+    tests = [speed_ratio(a, b, level, lo_m, hi_m), _speed_info(b, level), _speed_info(a, level)]
+    quarter = speed_level(data, ("N10", "N70"), CLAIM3_ALT_FRACTION)
+    alts = [
+        _alternative(f"'about' as within a factor {CLAIM3_ALT_MARGIN:g}",
+                     "a wider band: the paper gives no number",
+                     [speed_ratio(a, b, level, 1 / CLAIM3_ALT_MARGIN, CLAIM3_ALT_MARGIN)]),
+        _alternative(f"speed to a lower level, {CLAIM3_ALT_FRACTION:.0%} of the better final rate",
+                     "a level that an agent with a lower plateau can reach too",
+                     [speed_ratio(a, b, quarter, lo_m, hi_m), _speed_info(b, quarter), _speed_info(a, quarter)]),
+    ]
+    for n in EARLY_STEPS:
+        if a.steps >= n:
+            alts.append(_alternative(
+                f"speed as the reward earned in the first {n:,} steps", "learning speed read as early reward",
+                [ratio_within(f"reward in the first {n:,} steps: N70 / N10", a, a.first(n), b, b.first(n),
+                              lo_m, hi_m)]))
+    return _claim(3, statement, criterion, tests, alternatives=alts)
 
 
 def claim4(data: dict[str, AgentData]) -> dict[str, Any]:
@@ -358,20 +525,32 @@ def claim4(data: dict[str, AgentData]) -> dict[str, Any]:
     if not _same_steps(data, names):
         return _steps_differ(4, statement, criterion, data, names)
     m = data[MULTI]
-    tests = [greater(MULTI, m.early(), x, data[x].early(), "early reward per step") for x in LAYERS]
-    tests += [greater(MULTI, m.last10(), x, data[x].last10(), "final reward per step (last 10%)") for x in LAYERS]
+    early = [greater(MULTI, m.early(), x, data[x].early(), "early reward per step") for x in LAYERS]
+    final = [greater(MULTI, m.last10(), x, data[x].last10(), "final reward per step (last 10%)") for x in LAYERS]
     d, lo, hi = sum_diff_ci(m.totals(), [data[x].totals() for x in LAYERS])
-    tests.append({"test": "total reward: N3+N7+N23 > N3 + N7 + N23 (algebraic sum)", "estimate": d,
-                  "ci95": [lo, hi], "verdict": _interval_verdict(lo, hi, 0.0)})
-    return _claim(4, statement, criterion, tests)
+    total_sum = {"test": "total reward: N3+N7+N23 > N3 + N7 + N23 (algebraic sum)", "estimate": d,
+                 "ci95": [lo, hi], "verdict": _interval_verdict(lo, hi, 0.0)}
+    d, lo, hi = sum_diff_ci(m.last10(), [data[x].last10() for x in LAYERS])
+    final_sum = {"test": "final reward per step: N3+N7+N23 > N3 + N7 + N23 (algebraic sum)", "estimate": d,
+                 "ci95": [lo, hi], "verdict": _interval_verdict(lo, hi, 0.0)}
+    alts = [_alternative("'better than the algebraic sum' on the final reward rate, not the total",
+                         "the paper's figure compares reward-per-step curves with the sum curve",
+                         early + final + [final_sum])]
+    n0 = EARLY_STEPS[0]
+    if m.steps >= n0:
+        first = [greater(MULTI, m.first(n0), x, data[x].first(n0), f"reward in the first {n0:,} steps")
+                 for x in LAYERS]
+        alts.append(_alternative(f"'faster' as the reward of the first {n0:,} steps (not the first 10%)",
+                                 "a window fixed in steps", first + final + [total_sum]))
+    return _claim(4, statement, criterion, early + final + [total_sum], alternatives=alts)
 
 
 def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
     statement = "Multi-resolution gives about 3.5 times the reward of N7 without longer training."
     lo_t, hi_t = CLAIM5_TARGET * (1 - CLAIM5_TOLERANCE), CLAIM5_TARGET * (1 + CLAIM5_TOLERANCE)
     criterion = (f"ratio of mean totals over runs of the same length, total(N3+N7+N23) / total(N7), bootstrap "
-                 f"95% CI; holds if within [{lo_t:.3g}, {hi_t:.3g}] (3.5 ± {CLAIM5_TOLERANCE:.0%}), does not "
-                 f"hold if disjoint from it")
+                 f"95% CI; holds if within [{lo_t:.3g}, {hi_t:.3g}] (3.5 ± {CLAIM5_TOLERANCE:.0%}, a "
+                 f"generous reading of 'about'), does not hold if disjoint from it")
     missing = [n for n in (MULTI, "N7") if n not in data]
     if missing:
         return _claim(5, statement, criterion, [], missing=missing)
@@ -379,13 +558,24 @@ def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
         return _steps_differ(5, statement, criterion, data, [MULTI, "N7"])
     from experiments.analysis.stats import ratio_of_means
 
-    r, lo, hi = bootstrap_ci(ratio_of_means, data[MULTI].totals(), data["N7"].totals())
-    rl, llo, lhi = bootstrap_ci(ratio_of_means, data[MULTI].last10(), data["N7"].last10())
+    m, n7 = data[MULTI], data["N7"]
+    r, lo, hi = bootstrap_ci(ratio_of_means, m.totals(), n7.totals())
+    rl, llo, lhi = bootstrap_ci(ratio_of_means, m.last10(), n7.last10())
     tests = [{"test": "total(N3+N7+N23) / total(N7)", "estimate": r, "ci95": [lo, hi],
               "verdict": _within_verdict(lo, hi, lo_t, hi_t)},
              {"test": "(for information) final level ratio, last 10% of steps", "estimate": rl,
               "ci95": [llo, lhi], "verdict": "n/a"}]
-    return _claim(5, statement, criterion, tests, verdict=tests[0]["verdict"])
+    wlo, whi = CLAIM5_TARGET * (1 - CLAIM5_ALT_TOLERANCE), CLAIM5_TARGET * (1 + CLAIM5_ALT_TOLERANCE)
+    alts = [
+        _alternative(f"'about 3.5' as 3.5 ± {CLAIM5_ALT_TOLERANCE:.0%}", "a wider band: the paper gives none",
+                     [dict(tests[0], test=f"total(N3+N7+N23) / total(N7) within [{wlo:.3g}, {whi:.3g}]",
+                           verdict=_within_verdict(lo, hi, wlo, whi))]),
+        _alternative("'reward' as the final reward rate (last 10% of steps), not the total",
+                     "the level reached rather than what was earned on the way",
+                     [dict(tests[1], test=f"final level ratio within [{lo_t:.3g}, {hi_t:.3g}]",
+                           verdict=_within_verdict(llo, lhi, lo_t, hi_t))]),
+    ]
+    return _claim(5, statement, criterion, tests, verdict=tests[0]["verdict"], alternatives=alts)
 
 
 CLAIM6_FACTOR = 10  # "no retraining": recovery within 1/10 of the time of what cannot re-prioritise
@@ -491,9 +681,10 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
         for p, r in st.items():
             info += _recovery_info(data, a, p, r)
         if lr is not None:
-            _, llo, lhi = lr["recovery"]
+            ls, llo, lhi = lr["recovery"]
+            goal = goal_verdict(llo, lhi, RECOVERY_GOAL, at_least=False) if not math.isnan(ls) else "inconclusive"
             info.append({"test": f"(goal, not the claim) {a} (learned) recovers within {RECOVERY_GOAL:,} steps: "
-                                 f"{_at_most_verdict(llo, lhi, RECOVERY_GOAL)}",
+                                 f"{goal}",
                          "estimate": lr["recovery"][0], "ci95": [llo, lhi], "verdict": "n/a"})
     baselines = list(dict.fromkeys(x for x, _, _ in found if agent_kind(x) in REWARD_LEARNERS))
     for b in baselines:
@@ -527,7 +718,9 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
     verdict = combine(t["verdict"] for t in tests)
     if not baselines and verdict == HOLDS:
         verdict = f"{HOLDS} (partial: against static priorities; the comparison with mono is pending)"
-    return _claim(6, statement, criterion, tests + info, verdict=verdict)
+    return _claim(6, statement, criterion, tests + info, verdict=verdict,
+                  rule=RULE_ALL + "; without a learner of the reward alone, (c) is pending and a claim "
+                                  "whose other tests hold is 'holds (partial)'")
 
 
 CLAIMS = (claim1, claim2, claim3, claim4, claim5, claim6)
@@ -575,7 +768,8 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
     paths = list(paths)
     dirs, skipped = find_results(paths)
     data = load_results(paths)
-    return {"agents": {n: agent_stats(a) for n, a in data.items()},
+    levels = source_levels(data)
+    return {"agents": {n: agent_stats(a, levels[a.source]) for n, a in data.items()},
             "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
             "sources": {"read": [str(d) for d in dirs] + [f"{d} (moving-rewards sweep)"
                                                            for d in find_moving(paths)],
@@ -584,10 +778,20 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
                 "total": "reward accumulated over a run; mean and 95% t-interval over runs",
                 "early_per_step": f"mean reward per step over the first {EARLY_FRACTION:.0%} of steps",
                 "last10_per_step": f"mean reward per step over the last {LATE_FRACTION:.0%} of steps",
-                "t50_steps": (f"steps until the run-averaged reward per step (blocks of T/{T50_BLOCKS}, "
-                              f"moving average of {T50_SMOOTH}) reaches half its final level; bootstrap CI"),
+                "reward_10k, reward_30k": "reward earned in the first 10,000 and 30,000 steps; mean and 95% "
+                                          "t-interval over runs",
+                "steps_to_level": (f"per run, the first step (every {SPEED_EVERY:,}) at which the reward "
+                                   f"over the trailing {SPEED_WINDOW:,} steps, divided by {SPEED_WINDOW:,}, "
+                                   f"reaches the level: {SPEED_FRACTION:.0%} of the best final rate among "
+                                   f"the agents of the same results directory (printed with it); runs that "
+                                   f"never reach it are censored at their end; Kaplan-Meier median, "
+                                   f"bootstrap 95% CI, and the runs that never reached it"),
                 "verdicts": "A > B holds if the 95% CI of A - B is above 0, does not hold if below, else "
-                            "inconclusive; a claim holds if all its tests hold"}}
+                            "inconclusive; a claim's rule combines its tests (each claim states it); "
+                            "alternative readings are reported beside a claim, not in its verdict",
+                "pairing": "two agents' runs are paired over run index only when they share their seeds; "
+                           "run_seed(S, A, i) depends on the agent, so two agents of one experiment play "
+                           "different boards and are compared unpaired"}}
 
 
 # --------------------------------------------------------------------------- output
@@ -608,29 +812,48 @@ def to_json(report: dict[str, Any]) -> str:
     return json.dumps(_clean(report), indent=2, allow_nan=False)
 
 
-def _num(x: float, digits: int = 1) -> str:
-    """``digits`` decimals; per-step quantities (digits >= 4) get 3 significant digits instead."""
+def _num(x: float, digits: int = 1, inf: str = "never") -> str:
+    """``digits`` decimals; per-step quantities (digits >= 4) get 3 significant digits instead.
+
+    ``inf``: how an infinity reads (a time never reached: "never"; a ratio: "∞")."""
     if x == math.inf:
-        return "never"  # a recovery that no window reaches
+        return inf
     if x is None or not math.isfinite(x):
         return "n/a"
     return f"{x:.3g}" if digits >= 4 else f"{x:.{digits}f}"
 
 
-def _ci(ci, digits=1) -> str:
-    return f"[{_num(ci[0], digits)}, {_num(ci[1], digits)}]"
+def _ci(ci, digits=1, inf: str = "never") -> str:
+    return f"[{_num(ci[0], digits, inf)}, {_num(ci[1], digits, inf)}]"
+
+
+def _test_row(t: dict[str, Any]) -> str:
+    """One test's row: test, estimate, 95% CI, verdict (digits from the test, else from its wording)."""
+    digits = t.get("digits", 0 if "recover" in t["test"] or "steps to" in t["test"] else
+                   4 if "per step" in t["test"] else 2 if "/" in t["test"] else 1)
+    inf = "never" if "recover" in t["test"] or "median steps" in t["test"] else "∞"
+    return (f"| {t['test']} | {_num(t['estimate'], digits, inf)} | {_ci(t['ci95'], digits, inf)} | "
+            f"{t['verdict']} |")
 
 
 def to_markdown(report: dict[str, Any]) -> str:
     lines = ["# neoRL reproduction: the paper's claims against measured results", ""]
-    lines += ["| agent | runs | steps | total reward (mean) | 95% CI | early reward/step | final reward/step "
-              "(last 10%) | 95% CI | t50 (steps) |",
-              "|---|---:|---:|---:|---|---:|---:|---|---:|"]
+    lines += ["| agent | runs | steps | total reward (mean) | 95% CI | reward, first 10,000 steps | "
+              "reward, first 30,000 steps | early reward/step | final reward/step (last 10%) | 95% CI | "
+              "level (reward/step) | steps to the level (median) | 95% CI | never reached |",
+              "|---|---:|---:|---:|---|---:|---:|---:|---:|---|---:|---:|---|---:|"]
     for name, s in report["agents"].items():
+        r10, r30 = s.get("reward_10k", math.nan), s.get("reward_30k", math.nan)
         lines.append(f"| {name} | {s['runs']} | {s['steps']} | {_num(s['total_mean'])} | {_ci(s['total_ci95'])} | "
+                     f"{_num(r10)} | {_num(r30)} | "
                      f"{_num(s['early_per_step'], 4)} | {_num(s['last10_per_step'], 4)} | "
-                     f"{_ci(s['last10_ci95'], 4)} | {_num(s['t50_steps'], 0)} |")
-    lines += ["", "Definitions: " + "; ".join(f"**{k}**: {v}" for k, v in report["definitions"].items()), ""]
+                     f"{_ci(s['last10_ci95'], 4)} | {_num(s.get('speed_level', math.nan), 4)} | "
+                     f"{_num(s.get('steps_to_level', math.nan), 0)} | "
+                     f"{_ci(s.get('steps_to_level_ci95', [math.nan] * 2), 0)} | "
+                     f"{s.get('never_reached', '')} of {s['runs']} |")
+    if report.get("definitions"):
+        lines += ["", "Definitions: " + "; ".join(f"**{k}**: {v}" for k, v in report["definitions"].items())]
+    lines += [""]
     sources = report.get("sources")
     if sources:
         lines += ["Results read from: " + ", ".join(f"`{d}`" for d in sources["read"]) + "."]
@@ -643,13 +866,29 @@ def to_markdown(report: dict[str, Any]) -> str:
                   f"Criterion: {c['criterion']}.", ""]
         if c["tests"]:
             lines += ["| test | estimate | 95% CI | verdict |", "|---|---:|---|---|"]
-            for t in c["tests"]:
-                digits = (0 if "recover" in t["test"] else 4 if "per step" in t["test"] else
-                          2 if "/" in t["test"] else 1)
-                lines.append(f"| {t['test']} | {_num(t['estimate'], digits)} | {_ci(t['ci95'], digits)} | "
-                             f"{t['verdict']} |")
-            lines.append("")
+            lines += [_test_row(t) for t in c["tests"]]
+            lines += ["", f"Rule: the claim {c.get('rule', RULE_ALL)}; here: **{c['verdict']}**.", ""]
+        alts = c.get("alternatives") or []
+        if alts:
+            lines += ["Alternative readings (beside the claim's verdict, not part of it):", "",
+                      "| reading | test | estimate | 95% CI | verdict |", "|---|---|---:|---|---|"]
+            for alt in alts:
+                for t in alt["tests"]:
+                    lines.append(f"| {alt['reading']} | " + _test_row(t)[2:])
+                lines.append(f"| {alt['reading']} | **the claim under this reading** | | | **{alt['verdict']}** |")
+            main = sweep_kind(c["verdict"])
+            flips = [alt["reading"] for alt in alts if sweep_kind(alt["verdict"]) != main]
+            lines += ["", ("The verdict changes under: " + "; ".join(flips) + ".") if flips else
+                      "No alternative reading changes the verdict.", ""]
     return "\n".join(lines)
+
+
+def sweep_kind(verdict: str) -> str:
+    """holds / does not hold / inconclusive, whatever note follows the verdict."""
+    for kind in (NOT_HOLDS, HOLDS):
+        if verdict.startswith(kind):
+            return kind
+    return INCONCLUSIVE
 
 
 def emit(text: str, output: str | Path | None) -> None:

@@ -278,7 +278,8 @@ def run_ablation(causes: Sequence[str] = DEFAULT_CAUSES, out: str | Path = "resu
                          progress=progress, desc="ablate", file=file)
     pair = None
     if pairs and not outcome.failed:
-        rows = [cause_row(Path(out), c) for c in singles]
+        base_data = cause_data(Path(out), Cause())[0]
+        rows = [cause_row(Path(out), c, base_data=base_data) for c in singles]
         top = pick_pair(rows)
         second = list(extras)
         if top is not None:
@@ -368,11 +369,11 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
             if margins:
                 worst = min(margins, key=lambda t: t["estimate"])
                 n["c2"].update(margin=worst["estimate"], ci95=worst["ci95"], against=worst["test"][-3:].strip())
-    t3 = _test(claims[2], "t50(N70)")
+    t3 = _test(claims[2], "steps to")
     if t3 is not None:
-        spb = steps / min(report.T50_BLOCKS, steps)
-        t50 = {a: report.t50_of(data[a].blocks(), spb) for a in ("N10", "N70")}
-        n["c3"] = {"ratio": t3["estimate"], "ci95": t3["ci95"], "t50_N10": t50["N10"], "t50_N70": t50["N70"]}
+        n["c3"] = {"ratio": t3["estimate"], "ci95": t3["ci95"], "level": t3["level"],
+                   "steps_N10": t3["steps"]["N10"], "steps_N70": t3["steps"]["N70"],
+                   "never_N10": t3["never"]["N10"], "never_N70": t3["never"]["N70"]}
     t4 = _test(claims[3], "total reward: N3+N7+N23 >")
     if t4 is not None:
         r, lo, hi = bootstrap_ci(lambda m, *ls: _ratio(np.mean(m), sum(np.mean(x) for x in ls)),
@@ -385,8 +386,14 @@ def claim_numbers(data: Mapping[str, Any], seconds_per_decision: float) -> dict[
     return n
 
 
-def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None) -> dict[str, Any]:
-    """One row of the table: the cause's clock and its claims per decision and at equal game time."""
+def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None,
+              base_data: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """One row of the table: the cause's clock and its claims per decision and at equal game time.
+
+    ``base_data``: the baseline's agents (:func:`cause_data`); then each claim's number
+    also gets the change of its distance to the paper against the baseline, with its
+    own CI (``move``, :func:`claim_moves`).
+    """
     data, frames = cause_data(out, cause)
     row: dict[str, Any] = {"cause": cause.name, "present": bool(data)}
     if not data:
@@ -398,6 +405,9 @@ def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None) -> dic
     row.update(fps=cfg.fps, frame_skip=cfg.frame_skip, seconds_per_decision=spd,
                frames_per_decision=float(np.nanmean([f / data[a].steps for a, f in frames.items()])))
     row["per_decision"] = claim_numbers(data, spd)
+    if base_data and cause.name != BASELINE:
+        for key, mv in claim_moves(data, base_data).items():
+            row["per_decision"].setdefault(key, {})["move"] = mv
     row["game_seconds_per_run"] = float(np.nanmean(list(frames.values()))) * dt
     if baseline_spd is not None:
         steps = next(iter(data.values())).steps
@@ -412,11 +422,75 @@ def cause_row(out: Path, cause: Cause, baseline_spd: float | None = None) -> dic
 _DISTANCE: dict[str, tuple[str, Callable[[float], float]]] = {
     "c1": ("fraction", lambda f: abs(f)),               # Brownian total / weakest neoRL total: about 0
     "c2": ("ratio", lambda r: -r),                       # total(N50) / best other total: above 1
-    "c3": ("ratio", lambda r: abs(math.log(r)) if r > 0 else math.inf),  # t50 ratio: about 1
+    "c3": ("ratio", lambda r: abs(math.log(r)) if r > 0 else math.inf),  # speed ratio: about 1
     "c4": ("ratio", lambda r: -r),                       # multi / algebraic sum: above 1
     "c5": ("ratio", lambda r: abs(math.log(r / 3.5)) if r > 0 else math.inf),  # about 3.5
 }
-_CI_KEY = {"c1": "fraction_ci95", "c2": "ratio_ci95", "c4": "ratio_ci95"}
+MOVE_DRAWS = 1000
+
+
+def _claim_samples(data: Mapping[str, Any]) -> dict[str, tuple[Callable[..., float], list[str], list[np.ndarray]]]:
+    """Per claim: the function of per-run samples that gives its number (_DISTANCE), the agents, the samples."""
+    from experiments.analysis import report
+    from experiments.analysis.stats import km_median_ratio
+
+    out: dict[str, tuple[Callable[..., float], list[str], list[np.ndarray]]] = {}
+    singles = [a for a in report.SINGLE if a in data]
+    if "brownian" in data and singles:
+        out["c1"] = (lambda b, *xs: _ratio(np.mean(b), min(np.mean(x) for x in xs)), ["brownian", *singles],
+                     [data[a].totals() for a in ["brownian", *singles]])
+    others = [a for a in singles if a != "N50"]
+    if "N50" in data and others:
+        out["c2"] = (lambda x, *ys: _ratio(np.mean(x), max(np.mean(y) for y in ys)), ["N50", *others],
+                     [data[a].totals() for a in ["N50", *others]])
+    if "N10" in data and "N70" in data and data["N10"].steps == data["N70"].steps:
+        level = report.speed_level(dict(data), ("N10", "N70"))
+        if math.isfinite(level):
+            out["c3"] = (km_median_ratio, ["N70", "N10"], [data[a].times_to(level) for a in ("N70", "N10")])
+    if all(a in data for a in (report.MULTI, *report.LAYERS)):
+        out["c4"] = (lambda m, *ls: _ratio(np.mean(m), sum(np.mean(x) for x in ls)),
+                     [report.MULTI, *report.LAYERS], [data[a].totals() for a in (report.MULTI, *report.LAYERS)])
+    if report.MULTI in data and "N7" in data:
+        out["c5"] = (lambda m, x: _ratio(np.mean(m), np.mean(x)), [report.MULTI, "N7"],
+                     [data[a].totals() for a in (report.MULTI, "N7")])
+    return out
+
+
+def _gain(d_base: float, d_cause: float) -> float:
+    """How much nearer the paper a cause is than the baseline: d_base - d_cause (both never: 0)."""
+    if math.isinf(d_base) and math.isinf(d_cause):
+        return 0.0
+    return d_base - d_cause
+
+
+def claim_moves(data: Mapping[str, Any], base: Mapping[str, Any], draws: int = MOVE_DRAWS) -> dict[str, list[float]]:
+    """Per claim: [gain, low, high], the change of its distance to the paper from the baseline to the cause
+    (positive: nearer), with a bootstrap 95% CI of that change itself.
+
+    An agent's runs under the cause and under the baseline are resampled jointly when
+    they share their seeds (common random numbers: same agent name, same run index),
+    independently otherwise (the velocity cause's agents have other names, so other seeds).
+    """
+    from experiments.analysis import report
+    from experiments.analysis.stats import bootstrap_interval
+
+    cs, bs = _claim_samples(data), _claim_samples(base)
+    out = {}
+    for key in cs.keys() & bs.keys():
+        (fc, nc, sc), (fb, nb, sb) = cs[key], bs[key]
+        dist = _DISTANCE[key][1]
+        k = len(sc)
+        groups = list(range(k)) + [nc.index(n) if n in nc and report.paired(data[n], base[n]) else k + j
+                                   for j, n in enumerate(nb)]
+
+        def stat(*xs, fc=fc, fb=fb, k=k, dist=dist):
+            vc, vb = fc(*xs[:k]), fb(*xs[k:])
+            if math.isnan(vc) or math.isnan(vb):
+                return math.nan
+            return _gain(dist(vb), dist(vc))
+
+        out[key] = list(bootstrap_interval(stat, *sc, *sb, groups=groups, draws=draws))
+    return out
 
 
 _RANK = {"does not hold": 0, "inconclusive": 1, "holds": 2}
@@ -426,8 +500,9 @@ def moved_claims(row: Mapping[str, Any], base: Mapping[str, Any], towards: bool 
     """Claims a cause moves towards the paper (``towards``) or away from it, against the baseline.
 
     Towards: the verdict rises (does not hold < inconclusive < holds), or stays and the
-    number behind it comes nearer the paper's with the 95% intervals of cause and
-    baseline disjoint. Away: the same, the other way.
+    95% CI of the change of the claim's distance to the paper (:func:`claim_moves`)
+    lies above 0. Away: the same, the other way. Whether the two rows' own intervals
+    overlap decides nothing.
     """
     if not row.get("present") or not base.get("present"):
         return []
@@ -442,31 +517,25 @@ def moved_claims(row: Mapping[str, Any], base: Mapping[str, Any], towards: bool 
             if sign * (vr - vb) > 0:
                 moved.append(j + 1)
             continue
-        field, dist = _DISTANCE[key]
-        if field not in r.get(key, {}) or field not in b.get(key, {}):
+        mv = r.get(key, {}).get("move")
+        if mv is None or any(x is None or math.isnan(x) for x in mv[1:]):
             continue
-        ci = _CI_KEY.get(key, "ci95")
-        (lo, hi), (blo, bhi) = r[key][ci], b[key][ci]
-        finite = all(x is not None and math.isfinite(x) for x in (lo, hi, blo, bhi))
-        if finite and (lo > bhi or hi < blo) and sign * (dist(b[key][field]) - dist(r[key][field])) > 0:
+        lo, hi = mv[1], mv[2]
+        if (lo > 0) if towards else (hi < 0):
             moved.append(j + 1)
     return moved
 
 
 def move_size(row: Mapping[str, Any], base: Mapping[str, Any]) -> float:
-    """Summed move towards the paper over the claims, each in units of the baseline's 95% half-width."""
+    """Summed move towards the paper over the claims, each in units of its own 95% half-width."""
     total = 0.0
-    for key, (field, dist) in _DISTANCE.items():
-        r, b = row.get("per_decision", {}).get(key, {}), base.get("per_decision", {}).get(key, {})
-        if field not in r or field not in b:
+    for key in _DISTANCE:
+        mv = row.get("per_decision", {}).get(key, {}).get("move")
+        if mv is None or not all(x is not None and math.isfinite(x) for x in mv):
             continue
-        lo, hi = b[_CI_KEY.get(key, "ci95")]
-        vals = (dist(b[field]), dist(r[field]), lo, hi)
-        if not all(v is not None and math.isfinite(v) for v in vals):
-            continue
-        half = abs(dist(hi) - dist(lo)) / 2
+        half = (mv[2] - mv[1]) / 2
         if half > 0:
-            total += (dist(b[field]) - dist(r[field])) / half
+            total += mv[0] / half
     return total
 
 
@@ -493,7 +562,8 @@ def build_ablation_report(out: str | Path) -> dict[str, Any]:
     meta = read_ablation(out)
     base_row = cause_row(out, Cause())
     spd0 = base_row.get("seconds_per_decision")
-    rows = [cause_row(out, parse_cause(c), spd0) for c in meta["causes"]]
+    base_data = cause_data(out, Cause())[0]
+    rows = [cause_row(out, parse_cause(c), spd0, base_data) for c in meta["causes"]]
     base = next((r for r in rows if r["cause"] == BASELINE), base_row)
     for r in rows:
         r["moved"] = moved_claims(r, base)
@@ -511,7 +581,10 @@ def _mark(verdict: str) -> str:
     return _MARK.get(kind, "–")
 
 
-def _f(x: Any, fmt: str) -> str:
+def _f(x: Any, fmt: str, inf: str = "never") -> str:
+    """``x`` formatted; an infinity (a time never reached) reads ``inf``; None or nan: n/a."""
+    if isinstance(x, (int, float)) and x == math.inf:
+        return inf
     return "n/a" if x is None or not isinstance(x, (int, float)) or not math.isfinite(x) else format(x, fmt)
 
 
@@ -526,8 +599,8 @@ def _cells(n: Mapping[str, Any], spd: float, per_second: bool) -> list[str]:
         f"{v[0]} {_f(scale(c1['brownian_total']), tf)} ({_f(100 * c1['fraction'], '.0f')}%)" if c1 else v[0],
         (f"{v[1]} {c2['best']} {_f(scale(c2['best_total']), tf)}"
          + (f"; N50 / best other {_f(c2['ratio'], '.2f')}" if "ratio" in c2 else "")) if c2 else v[1],
-        (f"{v[2]} {_f(c3['ratio'], '.2f')} ({_f(c3['t50_N10'] * (spd if per_second else 1), '.0f')}→"
-         f"{_f(c3['t50_N70'] * (spd if per_second else 1), '.0f')})") if c3 else v[2],
+        (f"{v[2]} {_f(c3['ratio'], '.2f', '∞')} ({_f(c3['steps_N10'] * (spd if per_second else 1), '.0f')}→"
+         f"{_f(c3['steps_N70'] * (spd if per_second else 1), '.0f')})") if c3 else v[2],
         (f"{v[3]} {_f(scale(c4['multi']), tf)} vs {_f(scale(c4['sum']), tf)} "
          f"({_f(c4['ratio'], '.2f')})") if c4 else v[3],
         f"{v[4]} {_f(c5['ratio'], '.2f')} [{_f(c5['ci95'][0], '.2f')}, {_f(c5['ci95'][1], '.2f')}]" if c5 else v[4],
@@ -540,13 +613,14 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
     runs = {e: c.get("runs") for e, c in rep["experiments"].items()}
     steps = next(iter(rep["experiments"].values())).get("steps")
     head = ("| cause | s / decision | 1 Brownian total (% of weakest) | 2 best single: total; N50 / best other | "
-            "3 t50 N70/N10 (N10→N70) | 4 multi vs sum (ratio) | 5 multi/N7 [95% CI] |")
+            "3 steps to the level N70/N10 (N10→N70) | 4 multi vs sum (ratio) | 5 multi/N7 [95% CI] |")
     sep = "|---|---:|---|---|---|---|---|"
     lines = [f"# Ablation {rep['out']}", "",
              f"Both experiments' agents, {runs.get('single-res')} runs × {steps} decisions per agent and cause; "
              f"{rep['seeds']}. ✓ holds, ✗ does not hold, ? inconclusive (`horde report`'s criteria).", "",
              "## Per decision (every run's full length)", "",
-             "Totals are rewards per run; t50 in decisions.", "", head + " moves claims |", sep + "---|"]
+             "Totals are rewards per run; claim 3: median decisions to half the better final rate of N10 "
+             "and N70 (never: fewer than half the runs reach it).", "", head + " moves claims |", sep + "---|"]
     for r in rows:
         n = r["per_decision"]
         moved = (", ".join(map(str, r.get("moved", []))) or "–") + (
@@ -555,7 +629,7 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
                      f"{r['frames_per_decision']:.3f} frames | " + " | ".join(
                          _cells(n, r["seconds_per_decision"], False)) + f" | {moved} |")
     lines += ["", "## Per second of game time (the same runs)", "",
-              "Totals divided by each run's game seconds (reward / s); t50 in game seconds. A cause with k "
+              "Totals divided by each run's game seconds (reward / s); claim 3's steps in game seconds. A cause with k "
               "frames or a longer dt plays more game time in the same decisions.", "",
               head.replace("s / decision", "game s / run"), sep]
     for r in rows:
@@ -572,9 +646,10 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
     if rep.get("pair"):
         lines += ["", f"Pair run: {rep['pair']} (the two causes that move most claims)."]
     lines += ["", "A cause *moves* a claim towards the paper when its verdict rises (does not hold < "
-              "inconclusive < holds), or stays and its number comes nearer the paper's with the 95% intervals "
-              "of cause and baseline disjoint; *away* the other way (1: Brownian / weakest total towards 0; "
-              "2: total(N50) / best other total towards > 1; 3: ratio towards 1; 4: multi / algebraic sum "
+              "inconclusive < holds), or stays and the 95% CI of the change of its number's distance to the "
+              "paper's (bootstrap over runs, an agent's runs paired across cause and baseline when they share "
+              "seeds) lies on the nearer side of 0; *away* the other way (1: Brownian / weakest total towards "
+              "0; 2: total(N50) / best other total towards > 1; 3: ratio towards 1; 4: multi / algebraic sum "
               "towards > 1; 5: ratio towards 3.5). All are ratios: a cause that scales every reward moves none."]
     return "\n".join(lines)
 

@@ -398,7 +398,39 @@ def build_sweep_report(out: str | Path) -> dict[str, Any]:
         claims.append({"claim": first["claim"], "statement": first["statement"], "criterion": first["criterion"],
                        **survival(verdicts, ", ".join(needs)), "tests": tests})
     return {"out": str(out), "grid": sweep["grid"], "base": sweep["base"], "seeds": sweep.get("seeds", ""),
-            "points": points, "claims": claims}
+            "points": points, "claims": claims, "ranges": agent_ranges(out, points)}
+
+
+def agent_ranges(out: str | Path, points: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per agent: its lowest and highest mean total over the grid and the difference with its own 95% CI.
+
+    The CI is a bootstrap of the difference of mean totals, paired over run index
+    when the two points' runs have the same seeds (run i of an agent has one seed at
+    every point), unpaired otherwise; ``verdict``: ``differ`` if it excludes 0, else
+    ``inconclusive``.  The two points are chosen after looking (the extremes of the
+    grid), so with many points the difference is biased away from 0.
+    """
+    from experiments.analysis import report
+    from experiments.analysis.stats import bootstrap_diff_ci
+
+    by_agent: dict[str, list[tuple[float, str]]] = {}
+    for p in points:
+        for name, st in p["agents"].items():
+            if st["total_mean"] is not None and math.isfinite(st["total_mean"]):
+                by_agent.setdefault(name, []).append((st["total_mean"], p["dir"]))
+    out, res = Path(out), {}
+    for name, vals in by_agent.items():
+        (lo_m, lo_p), (hi_m, hi_p) = min(vals), max(vals)
+        row: dict[str, Any] = {"lowest": [lo_m, lo_p], "highest": [hi_m, hi_p]}
+        if lo_p != hi_p:
+            a = report.load_results([out / hi_p])[name]
+            b = report.load_results([out / lo_p])[name]
+            pair = report.paired(a, b)
+            d, dlo, dhi = bootstrap_diff_ci(a.totals(), b.totals(), paired=pair)
+            row.update(diff=d, ci95=[dlo, dhi], paired=pair,
+                       verdict="differ" if dlo > 0 or dhi < 0 else "inconclusive")
+        res[name] = row
+    return res
 
 
 def _num(x: Any, digits: int = 1) -> str:
@@ -432,7 +464,9 @@ def sweep_to_markdown(rep: Mapping[str, Any]) -> str:
              "Grid: " + " × ".join(f"{k} ∈ {{{', '.join(format_value(v) for v in vals)}}}" for k, vals in grid)
              + f": {n} points; agents {', '.join(base.get('agents', []))}; {base.get('runs')} runs × "
                f"{base.get('steps', '(gridded)')} steps per agent and point; seed {base.get('seed')}.",
-             f"Seeds: {rep['seeds']} (differences between points are not seed noise).", "",
+             f"Seeds: {rep['seeds']}. Run i of an agent starts from the same seed at every point, but its "
+             f"game diverges at the first action that differs, so a difference between points is still "
+             f"tested by its own 95% CI (the agents' ranges below).", "",
              "## The paper's claims across the grid", "",
              "| claim | statement | across the grid | survives |", "|---:|---|---|---|"]
     for c in rep["claims"]:
@@ -466,22 +500,21 @@ def sweep_to_markdown(rep: Mapping[str, Any]) -> str:
         for name, s in p["agents"].items():
             lines.append("| " + " | ".join(vals) + f" | {name} | {s['runs']} | {_num(s['total_mean'])} | "
                          f"{_ci(s['total_ci95'])} | {_num(s['last10_per_step'], 4)} | {_ci(s['last10_ci95'], 4)} |")
-    best = _best_points(rep)
-    if best:
+    ranges = rep.get("ranges") or {}
+    if ranges:
         lines += ["", "## Each agent's range over the grid", "",
-                  "| agent | lowest mean total (point) | highest mean total (point) |", "|---|---|---|"]
-        for name, (lo, hi) in best.items():
-            lines.append(f"| {name} | {_num(lo[0])} ({lo[1]}) | {_num(hi[0])} ({hi[1]}) |")
+                  "Highest minus lowest mean total, with the 95% CI of that difference (bootstrap over runs, "
+                  "paired over run index when the two points' runs share their seeds). The two points are "
+                  "the grid's extremes, chosen after looking, so the difference leans away from 0.", "",
+                  "| agent | lowest mean total (point) | highest mean total (point) | highest − lowest | "
+                  "95% CI | paired | verdict |", "|---|---|---|---:|---|---|---|"]
+        for name, r in ranges.items():
+            lo, hi = r["lowest"], r["highest"]
+            lines.append(f"| {name} | {_num(lo[0])} ({lo[1]}) | {_num(hi[0])} ({hi[1]}) | "
+                         f"{_num(r.get('diff'))} | {_ci(r.get('ci95', [None, None]))} | "
+                         f"{'yes' if r.get('paired') else 'no' if 'paired' in r else ''} | "
+                         f"{r.get('verdict', 'one point')} |")
     return "\n".join(lines)
-
-
-def _best_points(rep: Mapping[str, Any]) -> dict[str, tuple[tuple[float, str], tuple[float, str]]]:
-    by_agent: dict[str, list[tuple[float, str]]] = {}
-    for p in rep["points"]:
-        for name, s in p["agents"].items():
-            if s["total_mean"] is not None and math.isfinite(s["total_mean"]):
-                by_agent.setdefault(name, []).append((s["total_mean"], p["dir"]))
-    return {a: (min(v), max(v)) for a, v in by_agent.items()}
 
 
 def sweep_to_json(rep: Mapping[str, Any]) -> str:
@@ -517,10 +550,11 @@ Defaults for multi-res: agents N3,N7,N23,N3+N7+N23 (N3 because claim 4 needs it)
 Precedence: preset < sweep defaults < --config TOML < --runs/--steps/--agents/--seed
 < --set; a key may not be both gridded and set.
 
-Seeds: common random numbers. Run i of agent A uses the seed derived from
-(--seed, A, i) at EVERY grid point, so differences between points are due to the
-hyper-parameters, not to seed noise; results do not depend on --workers, order
-or resuming.
+Seeds: run i of agent A uses the seed derived from (--seed, A, i) at EVERY grid
+point (common random numbers): the first board is the same, but the game
+diverges at the first action that differs, so a difference between points is
+tested by its own 95% CI (the report pairs runs over run index); results do not
+depend on --workers, order or resuming.
 
 One Ray job: the runs of all points share one task pool and one progress bar
 (points queued one after another). Re-running the same command resumes (runs on

@@ -74,14 +74,20 @@ def _row(cause, verdicts, **numbers):
 def test_moved_claims_and_the_pair():
     no = ["does not hold"] * 5
     base = _row("baseline", no, c5={"ratio": 1.15, "ci95": [1.1, 1.2]}, c3={"ratio": 7.0, "ci95": [3, 8]})
-    nearer = _row("fps=25.0", no, c5={"ratio": 1.6, "ci95": [1.5, 1.7]}, c3={"ratio": 6.0, "ci95": [2, 9]})
+    # "move": the change of the distance to the paper, with the CI of that change itself
+    nearer = _row("fps=25.0", no, c5={"ratio": 1.6, "ci95": [1.5, 1.7], "move": [0.3, 0.2, 0.4]},
+                  c3={"ratio": 6.0, "ci95": [2, 9], "move": [0.15, -0.2, 0.5]})
     holds = _row("frame_skip=2", ["does not hold", "does not hold", "holds", "does not hold", "inconclusive"],
-                 c5={"ratio": 1.0, "ci95": [0.9, 1.05]})
+                 c5={"ratio": 1.0, "ci95": [0.9, 1.05], "move": [-0.1, -0.2, 0.0]})
     same_key = _row("fps=41.667", ["holds"] + no[1:])
-    assert ablate.moved_claims(nearer, base) == [5]  # nearer 3.5, intervals disjoint; claim 3 overlaps
+    assert ablate.moved_claims(nearer, base) == [5]  # the CI of claim 5's gain is above 0; claim 3's holds 0
     assert ablate.moved_claims(holds, base) == [3, 5]  # verdicts rose
     assert ablate.moved_claims(holds, base, towards=False) == []
-    assert ablate.moved_claims(_row("x", no, c5={"ratio": 0.5, "ci95": [0.4, 0.6]}), base, towards=False) == [5]
+    away = _row("x", no, c5={"ratio": 0.5, "ci95": [0.4, 0.6], "move": [-0.6, -0.7, -0.5]})
+    assert ablate.moved_claims(away, base, towards=False) == [5]
+    # disjoint intervals of cause and baseline decide nothing: only the CI of the change does
+    disjoint = _row("y", no, c5={"ratio": 1.6, "ci95": [1.5, 1.7], "move": [0.3, -0.05, 0.65]})
+    assert ablate.moved_claims(disjoint, base) == [] and ablate.moved_claims(disjoint, base, towards=False) == []
     # frame_skip=2 moves most; fps=41.667 is next but shares nothing with it ... fps=25 too:
     # ties go to the list order, and a pair never changes one parameter twice
     assert ablate.pick_pair([base, nearer, holds, same_key]) == ("frame_skip=2", "fps=25.0")
@@ -139,3 +145,25 @@ def test_cli_lists_the_causes(capsys):
         main(["ablate", "--help"])
     text = capsys.readouterr().out
     assert "velocity" in text and "place x velocity maps" in text and "fps=41.667" in text
+
+
+def _agents(spec, runs=40, steps=3000, seeds=None):
+    """AgentData with +1 rewards at rate p per step (one fixed stream per agent name)."""
+    from experiments.analysis.report import AgentData
+
+    out = {}
+    for name, p in spec.items():
+        rng = np.random.Generator(np.random.PCG64(sum(map(ord, name))))
+        r = (rng.random((runs, steps)) < p).astype(np.int8)
+        out[name] = AgentData(name, r, "synthetic", seeds=None if seeds is None else np.arange(runs) + seeds)
+    return out
+
+
+def test_claim_moves_test_the_change_itself():
+    base = _agents({"N3+N7+N23": 0.012, "N7": 0.01})           # claim 5's ratio 1.2
+    nearer = _agents({"N3+N7+N23": 0.03, "N7": 0.01})          # 3.0: much nearer 3.5
+    same = _agents({"N3+N7+N23": 0.012, "N7": 0.01})
+    mv = ablate.claim_moves(nearer, base, draws=300)["c5"]
+    assert mv[0] > 0 and mv[1] > 0, mv
+    mv = ablate.claim_moves(same, base, draws=300)["c5"]
+    assert mv[0] == pytest.approx(0) and mv[1] < 0 < mv[2], mv

@@ -1,5 +1,6 @@
 """Claims report: verdict logic on synthetic results, missing agents, JSON shape."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -55,11 +56,18 @@ def test_claim2_ordering():
 
 
 def test_claim3_speed_ratio():
-    same = {"N10": synth("N10", 0.02, tau=1000), "N70": synth("N70", 0.05, tau=1000)}
-    assert R.claim3(same)["verdict"] == "holds", R.claim3(same)
-    slow = {"N10": synth("N10", 0.02, tau=300), "N70": synth("N70", 0.05, tau=6000)}
+    """Steps to a level common to both (half the better final rate), censored, Kaplan-Meier medians."""
+    same = {"N10": synth("N10", 0.02, tau=8000, steps=80_000), "N70": synth("N70", 0.02, tau=8000, steps=80_000)}
+    c = R.claim3(same)
+    assert c["verdict"] == "holds", c["tests"]
+    assert c["tests"][0]["level"] == pytest.approx(0.5 * max(a.last10().mean() for a in same.values()))
+    slow = {"N10": synth("N10", 0.02, tau=2000, steps=80_000), "N70": synth("N70", 0.02, tau=30000, steps=80_000)}
     c = R.claim3(slow)
-    assert c["verdict"] == "does not hold" and c["tests"][0]["estimate"] > 3
+    assert c["verdict"] == "does not hold" and c["tests"][0]["estimate"] > 2, c["tests"]
+    # a higher plateau reached later is not "as fast": the level is the better agent's, for both
+    high = {"N10": synth("N10", 0.01, tau=2000, steps=80_000), "N70": synth("N70", 0.04, tau=2000, steps=80_000)}
+    t = R.claim3(high)["tests"][0]
+    assert t["steps"]["N10"] == math.inf and t["never"]["N10"] > 15 and t["estimate"] == 0.0, t
 
 
 def test_claims_4_and_5():
@@ -189,3 +197,69 @@ def test_report_help_says_markdown_is_the_default(capsys):
     with pytest.raises(SystemExit):
         cli.main(["report", "--help"])
     assert "(default: markdown)" in " ".join(capsys.readouterr().out.split())
+
+
+def _paper_like(runs=30, steps=40_000):
+    """Every agent of both experiments, synthetic, ordered roughly as the measured ones."""
+    spec = {"brownian": (0.012, 0.0115, 1), "N10": (0.03, 0.01, 2000), "N30": (0.03, 0.01, 6000),
+            "N50": (0.025, 0.01, 9000), "N70": (0.02, 0.01, 12000), "N90": (0.015, 0.01, 15000),
+            "N3": (0.015, 0.01, 500), "N7": (0.025, 0.01, 1500), "N23": (0.035, 0.01, 8000),
+            "N3+N7+N23": (0.03, 0.01, 1500)}
+    return {n: synth(n, pg, pb, tau=tau, runs=runs, steps=steps) for n, (pg, pb, tau) in spec.items()}
+
+
+def test_each_claim_has_its_rows_its_rule_and_alternative_readings():
+    data = _paper_like()
+    rep = {"agents": {}, "claims": [c(data) for c in R.CLAIMS[:5]]}
+    for c in rep["claims"]:
+        assert c["rule"] and c["tests"], c["claim"]
+        assert all({"test", "estimate", "ci95", "verdict"} <= set(t) for t in c["tests"])
+        assert c["alternatives"], f"claim {c['claim']} has no alternative reading"
+        for alt in c["alternatives"]:
+            assert alt["reading"] and alt["why"] and alt["tests"]
+            assert alt["verdict"] == R.combine(t["verdict"] for t in alt["tests"])
+    md = R.to_markdown(rep)
+    assert md.count("Rule: the claim") == 5 and md.count("Alternative readings") == 5
+    assert md.count("**the claim under this reading**") == sum(len(c["alternatives"]) for c in rep["claims"])
+    c3 = rep["claims"][2]
+    assert [t["test"].split(":")[0] for t in c3["tests"][1:]] == ["(for information) N10", "(for information) N70"]
+    assert "never reached" in c3["tests"][1]["test"]
+
+
+def test_claim1_says_when_the_alternative_reading_flips_the_verdict():
+    """Brownian drifts: 10% of the best agent's total covers it, 10% of the weakest's does not."""
+    data = {"brownian": synth("brownian", 0.012, 0.01, runs=50), "N10": synth("N10", 0.06, 0.01, tau=200, runs=50),
+            "N90": synth("N90", 0.016, 0.01, tau=200, runs=50)}
+    c = R.claim1(data)
+    assert c["verdict"] == "does not hold", c["tests"]
+    near = c["tests"][-1]
+    assert near["key"].endswith("of the weakest neoRL total") and near["verdict"] == "does not hold"
+    best, drift, far = c["alternatives"]
+    assert best["verdict"] == "holds" and "best" in best["reading"]
+    assert drift["verdict"] == "does not hold"  # a drift above 0 is not "around 0" read literally
+    assert far["verdict"] == "does not hold"  # N90 is not 10 times Brownian
+    md = R.to_markdown({"agents": {}, "claims": [c]})
+    assert "The verdict changes under: 'around 0' against the best agent (N10)" in md
+
+
+def test_agent_rows_have_the_censored_speed_measure_and_early_reward(tmp_path):
+    _write_dir(tmp_path / "e", ["N7", "N3"], 6, 40_000)
+    rep = R.build_report([tmp_path / "e"])
+    n7, n3 = rep["agents"]["N7"], rep["agents"]["N3"]
+    assert n7["speed_level"] == n3["speed_level"] > 0  # one level for the agents of one directory
+    assert n7["reward_10k"] == pytest.approx(R.load_results([tmp_path / "e"])["N7"].first(10_000).mean())
+    assert 0 <= n7["never_reached"] <= 6 and "steps_to_level" in n7 and "t50_steps" not in n7
+    md = R.to_markdown(rep)
+    assert "steps to the level (median)" in md and "never reached" in md
+    short = R.agent_stats(synth("N7", 0.01, steps=5_000))
+    assert math.isnan(short["reward_30k"]) and math.isnan(short["steps_to_level"])
+
+
+def test_runs_are_paired_only_when_their_seeds_agree():
+    a = synth("N7", 0.01, runs=4)
+    b = synth("N10", 0.01, runs=4)
+    assert not R.paired(a, b)  # seeds unknown
+    a.seeds, b.seeds = np.arange(4), np.arange(4)
+    assert R.paired(a, b)
+    b.seeds = np.arange(4) + 1
+    assert not R.paired(a, b)

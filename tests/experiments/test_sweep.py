@@ -194,6 +194,12 @@ def test_sweep_end_to_end_resume_and_report(ray_session, main, tmp_path, capsys,
     assert "| 5 | Multi-resolution gives about 3.5 times" in md and "| alpha | scale | claim 5 |" in md
     assert md.count("| N3+N7+N23 | 2 |") == 4
     assert (out / "sweep-report.md").read_text().strip() == md  # written by the command
+    # a difference between points gets its own CI, paired over run index (the same seeds at every point)
+    rng = rep["ranges"]["N7"]
+    assert rng["highest"][0] >= rng["lowest"][0] and rng["paired"] is True
+    assert rng["diff"] == pytest.approx(rng["highest"][0] - rng["lowest"][0])
+    assert rng["verdict"] in ("differ", "inconclusive") and len(rng["ci95"]) == 2
+    assert "highest − lowest" in md and "tested by its own 95% CI" in md and "not seed noise" not in md
 
     assert main(["sweep-report", str(out), "--format", "json"]) == 0
     parsed = json.loads(capsys.readouterr().out)
