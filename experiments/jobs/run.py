@@ -162,8 +162,14 @@ def check_run_arguments(game_params: GameParams, steps, seed) -> int:
 
 
 def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
-        keep_agent: bool = False) -> RunResult:
-    """One run of ``steps`` steps from an agent with no experience; see the module docstring."""
+        keep_agent: bool = False, game_seed: int | None = None) -> RunResult:
+    """One run of ``steps`` steps from an agent with no experience; see the module docstring.
+
+    ``game_seed`` (experimental, not used by any job's default): seed the game's
+    generator with it instead of ``seed`` (the agent's generator keeps ``seed``),
+    so that runs of different agents can share their boards' stream
+    (experiments.jobs.seed_pairing).  None, the default: the game draws from ``seed``.
+    """
     if not isinstance(game_params, GameParams):
         raise ValueError(f"game_params must be a GameParams, got {type(game_params).__name__}")
     if isinstance(agent_config, str):
@@ -171,9 +177,12 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
     if not isinstance(agent_config, AgentConfig):
         raise ValueError(f"agent_config must be an AgentConfig, got {type(agent_config).__name__}")
     steps = check_run_arguments(game_params, steps, seed)
+    if game_seed is not None:
+        check_run_arguments(game_params, steps, game_seed)
 
     kp = game_params.kernel_params()
-    game_rng = np.random.Generator(np.random.PCG64(int(seed)))  # == Gymnasium's reset(seed=seed)
+    # == Gymnasium's reset(seed=seed)
+    game_rng = np.random.Generator(np.random.PCG64(int(seed if game_seed is None else game_seed)))
     player = np.zeros(4, dtype=np.float64)
     creeps = np.zeros((game_params.num_creeps, 7), dtype=np.float64)
     deal_board(kp, player, creeps, game_rng)
