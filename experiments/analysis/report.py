@@ -322,10 +322,13 @@ def combine(verdicts: Iterable[str]) -> str:
 RULE_ALL = ("holds if every test holds, does not hold if any test does not hold, inconclusive otherwise")
 
 
-def _alternative(reading: str, why: str, tests: list[dict[str, Any]], verdict: str | None = None) -> dict[str, Any]:
-    """Another reasonable test of the same sentence: its rows and the verdict they give (RULE_ALL)."""
-    return {"reading": reading, "why": why, "tests": tests,
-            "verdict": verdict if verdict is not None else combine(t["verdict"] for t in tests)}
+def _alternative(reading: str, why: str, tests: list[dict[str, Any]],
+                 kept: list[dict[str, Any]] = ()) -> dict[str, Any]:
+    """Another reasonable test of the same sentence: the rows it changes (``tests``), the claim's rows it
+    keeps (``kept``, counted, not repeated), and the verdict all of them give by RULE_ALL."""
+    kept = [t for t in kept if t["verdict"] != "n/a"]
+    return {"reading": reading, "why": why, "tests": tests, "kept": len(kept),
+            "verdict": combine(t["verdict"] for t in list(tests) + kept if t["verdict"] != "n/a")}
 
 
 def _claim(number: int, statement: str, criterion: str, tests: list[dict[str, Any]],
@@ -362,7 +365,7 @@ def ratio_within(label: str, a: AgentData, xa: np.ndarray, b: AgentData, xb: np.
     """mean(xa) / mean(xb) (bootstrap CI, paired if the runs share seeds) inside [low, high]."""
     r, lo, hi = bootstrap_ratio_ci(xa, xb, paired=paired(a, b))
     return {"test": f"{label} within [{low:.3g}, {high:.3g}]", "key": key or label, "estimate": r,
-            "ci95": [lo, hi], "verdict": _within_verdict(lo, hi, low, high)}
+            "ci95": [lo, hi], "verdict": _within_verdict(lo, hi, low, high), "digits": 2}
 
 
 def speed_ratio(a: AgentData, b: AgentData, level: float, low: float, high: float,
@@ -372,7 +375,7 @@ def speed_ratio(a: AgentData, b: AgentData, level: float, low: float, high: floa
     r, lo, hi = bootstrap_interval(km_median_ratio, ta, tb, groups=_groups(a, b))
     label = label or f"steps to {level:.3g} per step: {a.name} / {b.name}"
     return {"test": f"{label} within [{low:.3g}, {high:.3g}]", "key": f"steps to the level: {a.name} / {b.name}",
-            "estimate": r, "ci95": [lo, hi], "verdict": _within_verdict(lo, hi, low, high), "level": level,
+            "estimate": r, "ci95": [lo, hi], "verdict": _within_verdict(lo, hi, low, high), "level": level, "digits": 2,
             "steps": {a.name: km_median(ta[:, 0], ta[:, 1] > 0), b.name: km_median(tb[:, 0], tb[:, 1] > 0)},
             "never": {a.name: int((ta[:, 1] == 0).sum()), b.name: int((tb[:, 1] == 0).sum())}}
 
@@ -381,7 +384,7 @@ def _speed_info(a: AgentData, level: float) -> dict[str, Any]:
     sp = speed_stats(a, level)
     return {"test": f"(for information) {a.name}: median steps to {level:.3g} per step "
                     f"(never reached: {sp['never']} of {sp['runs']} runs)",
-            "estimate": sp["median"], "ci95": sp["ci95"], "verdict": "n/a"}
+            "estimate": sp["median"], "ci95": sp["ci95"], "verdict": "n/a", "digits": 0}
 
 
 # --------------------------------------------------------------------------- claims
@@ -429,12 +432,12 @@ def claim1(data: dict[str, AgentData]) -> dict[str, Any]:
     alts = [
         _alternative(f"'around 0' against the best agent ({best}) instead of the weakest",
                      "'around 0' relative to what the agents earn; the best agent sets the scale of the figure",
-                     more + [_near_zero(b, means[best], f"the best neoRL total ({best})")]),
+                     [_near_zero(b, means[best], f"the best neoRL total ({best})")], more),
         _alternative("'around 0' as no drift: Brownian's mean total is 0",
                      "the literal reading, with no reference to the agents",
-                     more + [drift]),
+                     [drift], more),
         _alternative(f"'far more' as at least {CLAIM1_FAR:g} times Brownian's total, for every agent",
-                     "'far' read as an order of magnitude", far + tests[-1:]),
+                     "'far' read as an order of magnitude", far, tests[-1:]),
     ]
     return _claim(1, statement, criterion, tests, alternatives=alts)
 
@@ -469,7 +472,7 @@ def claim2(data: dict[str, AgentData]) -> dict[str, Any]:
         first = [greater(lo_, data[lo_].first(n0), hi_, data[hi_].first(n0), f"reward in the first {n0:,} steps")
                  for lo_, hi_ in zip(present, present[1:])]
         alts.append(_alternative(f"'at first' as the reward of the first {n0:,} steps (not the first 10%)",
-                                 "a window fixed in steps, the same whatever the run's length", first + rest))
+                                 "a window fixed in steps, the same whatever the run's length", first, rest))
     c = _claim(2, statement, criterion, early + rest, alternatives=alts)
     if missing:
         c["verdict"] += f" (partial: {', '.join(missing)} missing)"
@@ -535,13 +538,13 @@ def claim4(data: dict[str, AgentData]) -> dict[str, Any]:
                  "ci95": [lo, hi], "verdict": _interval_verdict(lo, hi, 0.0)}
     alts = [_alternative("'better than the algebraic sum' on the final reward rate, not the total",
                          "the paper's figure compares reward-per-step curves with the sum curve",
-                         early + final + [final_sum])]
+                         [final_sum], early + final)]
     n0 = EARLY_STEPS[0]
     if m.steps >= n0:
         first = [greater(MULTI, m.first(n0), x, data[x].first(n0), f"reward in the first {n0:,} steps")
                  for x in LAYERS]
         alts.append(_alternative(f"'faster' as the reward of the first {n0:,} steps (not the first 10%)",
-                                 "a window fixed in steps", first + final + [total_sum]))
+                                 "a window fixed in steps", first, final + [total_sum]))
     return _claim(4, statement, criterion, early + final + [total_sum], alternatives=alts)
 
 
@@ -564,7 +567,7 @@ def claim5(data: dict[str, AgentData]) -> dict[str, Any]:
     tests = [{"test": "total(N3+N7+N23) / total(N7)", "estimate": r, "ci95": [lo, hi],
               "verdict": _within_verdict(lo, hi, lo_t, hi_t)},
              {"test": "(for information) final level ratio, last 10% of steps", "estimate": rl,
-              "ci95": [llo, lhi], "verdict": "n/a"}]
+              "ci95": [llo, lhi], "verdict": "n/a", "digits": 2}]
     wlo, whi = CLAIM5_TARGET * (1 - CLAIM5_ALT_TOLERANCE), CLAIM5_TARGET * (1 + CLAIM5_ALT_TOLERANCE)
     alts = [
         _alternative(f"'about 3.5' as 3.5 ± {CLAIM5_ALT_TOLERANCE:.0%}", "a wider band: the paper gives none",
@@ -875,7 +878,10 @@ def to_markdown(report: dict[str, Any]) -> str:
             for alt in alts:
                 for t in alt["tests"]:
                     lines.append(f"| {alt['reading']} | " + _test_row(t)[2:])
-                lines.append(f"| {alt['reading']} | **the claim under this reading** | | | **{alt['verdict']}** |")
+                k = alt.get("kept", 0)
+                kept = f" (and {k} test{'s' if k != 1 else ''} of the claim's own)" if k else ""
+                lines.append(f"| {alt['reading']} | **the claim under this reading**{kept} | | | "
+                             f"**{alt['verdict']}** |")
             main = sweep_kind(c["verdict"])
             flips = [alt["reading"] for alt in alts if sweep_kind(alt["verdict"]) != main]
             lines += ["", ("The verdict changes under: " + "; ".join(flips) + ".") if flips else

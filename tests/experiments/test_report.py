@@ -217,7 +217,11 @@ def test_each_claim_has_its_rows_its_rule_and_alternative_readings():
         assert c["alternatives"], f"claim {c['claim']} has no alternative reading"
         for alt in c["alternatives"]:
             assert alt["reading"] and alt["why"] and alt["tests"]
-            assert alt["verdict"] == R.combine(t["verdict"] for t in alt["tests"])
+            assert alt["kept"] >= 0 and alt["verdict"] in ("holds", "does not hold", "inconclusive")
+            if any(t["verdict"] == "does not hold" for t in alt["tests"]):
+                assert alt["verdict"] == "does not hold"
+            if alt["verdict"] == "holds":
+                assert all(t["verdict"] in ("holds", "n/a") for t in alt["tests"])
     md = R.to_markdown(rep)
     assert md.count("Rule: the claim") == 5 and md.count("Alternative readings") == 5
     assert md.count("**the claim under this reading**") == sum(len(c["alternatives"]) for c in rep["claims"])
