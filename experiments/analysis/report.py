@@ -924,8 +924,11 @@ def register(subparsers) -> None:
                "manifest are skipped and named (a moving-rewards sweep is read, for claim 6). Two directories holding the same agent are refused: "
                "name the ones to report. Verdict rule: a comparison A > B holds if the 95% "
                "CI of A - B lies above 0, does not hold if it lies below 0, else is inconclusive; a claim "
-               "holds if all its tests hold and does not hold if any does not. Each verdict states the "
-               "runs x steps behind it, flagged when not the paper's 100 x 150,000.")
+               "holds if all its tests hold and does not hold if any does not. Each claim prints a row per "
+               "test, its rule, and its verdict under alternative readings (beside it, not part of it). "
+               "Learning speed: steps until a run's trailing-30,000-step reward rate reaches half the best "
+               "final rate of the agents compared, censored runs kept (Kaplan-Meier median). Each verdict "
+               "states the runs x steps behind it, flagged when not the paper's 100 x 150,000.")
     p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
     p.add_argument("--format", choices=("markdown", "json"), default="markdown",
                    help="output format (default: markdown)")
