@@ -54,12 +54,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         rc = args.func(args)
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # a batch job says what it kept (experiments.jobs.batch.dispatch)
+        print(f"horde {args.command}: {exc}" if str(exc) else "interrupted", file=sys.stderr)
         return 130
     except ValueError as exc:  # bad input: one clear line, no traceback
         print(f"horde {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the filesystem refused (a path the checks could not foresee): one line
+        if exc.filename is None:
+            raise
+        where = exc.filename if exc.filename2 is None else f"{exc.filename} -> {exc.filename2}"
+        print(f"horde {args.command}: error: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
     return int(rc or 0)
 
 

@@ -522,6 +522,9 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
     for key, ok, allowed in checks:
         if not ok:
             raise ValueError(f"{key}={getattr(cfg, key)!r} {allowed}")
+    if cfg.swap_rewards_at is not None and cfg.swap_rewards_at >= cfg.steps:
+        raise ValueError(f"swap_rewards_at={cfg.swap_rewards_at} with steps={cfg.steps}: the swap would never "
+                         f"happen; give a step inside the run (0 .. {cfg.steps - 1}) or more steps")
     # Rewards are stored as int8 per step: they must be small integers.
     for key in ("reward_good", "reward_bad", "reward_win"):
         v = getattr(cfg, key)

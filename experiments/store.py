@@ -22,6 +22,7 @@ import os
 import re
 import secrets
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -33,7 +34,7 @@ from experiments.config import EXTENT_FIELDS, ExperimentConfig, diff_configs
 MANIFEST = "manifest.json"
 FORMAT_VERSION = 1
 RUN_KEYS = ("reward", "good", "bad", "resets", "seed", "seconds", "run", "agent", "steps")
-_RUN_RE = re.compile(r"^run_(\d+)\.npz$")
+_RUN_RE = re.compile(r"^run_(0|[1-9]\d*)\.npz$")  # not run_01.npz: run_path never writes it
 
 
 def run_path(out: str | Path, agent: str, run: int) -> Path:
@@ -107,8 +108,14 @@ def write_run(out: str | Path, agent: str, run: int, *, reward: np.ndarray, good
     return path
 
 
-def load_run(path: str | Path) -> dict[str, Any]:
-    """Load a run file (no pickle); scalars come back as Python numbers. Raises ValueError if unreadable."""
+def load_run(path: str | Path, *, agent: str | None = None, run: int | None = None,
+             seed: int | None = None) -> dict[str, Any]:
+    """Load a run file (no pickle); scalars come back as Python numbers. Raises ValueError if unreadable.
+
+    ``agent``, ``run``, ``seed``: what the file's path (``OUT/<agent>/run_<i>.npz``) and the
+    experiment seed say it must hold; a file that contradicts any of them (a run file copied
+    to another agent's folder or run index) is refused (:func:`check_identity`).
+    """
     try:
         with np.load(path, allow_pickle=False) as z:
             missing = [k for k in RUN_KEYS if k not in z.files]
@@ -120,11 +127,50 @@ def load_run(path: str | Path) -> dict[str, Any]:
     for k, v in list(d.items()):
         if k != "reward" and v.ndim == 0:
             d[k] = v.item()
+    check_identity(d, path, agent=agent, run=run, seed=seed)
     return d
 
 
-def run_complete(out: str | Path, agent: str, run: int, steps: int, checkpoint: bool = False) -> bool:
-    """True iff the run's file loads, has ``steps`` rewards, and (with checkpoint) its agent file exists."""
+def check_identity(d: Mapping[str, Any], path: str | Path, *, agent: str | None = None,
+                   run: int | None = None, seed: int | None = None) -> None:
+    """Raise ValueError naming ``path`` and both values if the loaded run ``d`` is not the run
+    its path says (agent folder, run index) or lacks the seed it must have (``seed``)."""
+    wrong = []
+    if agent is not None and d["agent"] != agent:
+        wrong.append(f"agent {d['agent']!r} in the file, {agent!r} by its folder")
+    if run is not None and int(d["run"]) != int(run):
+        wrong.append(f"run index {d['run']} in the file, {run} by its name")
+    if seed is not None and int(d["seed"]) != int(seed):
+        a = agent if agent is not None else d["agent"]
+        i = run if run is not None else d["run"]
+        wrong.append(f"seed {d['seed']} in the file, {seed} = run_seed(experiment seed, {a!r}, {i}) "
+                     f"by the manifest")
+    if wrong:
+        raise ValueError(f"{path} is not the run its path says ({'; '.join(wrong)}): it was copied or "
+                         f"renamed from another run; move it back or delete it (`horde run` then re-runs it)")
+
+
+def expected_seed(out: str | Path, agent: str, run: int) -> int | None:
+    """The seed run ``run`` of ``agent`` must have in OUT, ``run_seed(S, agent, run)`` with S
+    from OUT's manifest; None without a manifest."""
+    from experiments.seeds import run_seed
+
+    try:
+        s = read_manifest(out)["config"]["seed"]
+    except (ValueError, KeyError, TypeError):
+        return None
+    return run_seed(int(s), agent, int(run))
+
+
+def run_complete(out: str | Path, agent: str, run: int, steps: int, checkpoint: bool = False,
+                 seed: int | None = None) -> bool:
+    """True iff the run's file loads, has ``steps`` rewards, and (with checkpoint) its agent file exists.
+
+    A file shorter (or longer) than ``steps`` is not complete, so `horde run` does the run
+    again.  A file whose agent, run index or seed (``seed``: the one it must have)
+    contradicts its path raises ValueError (:func:`check_identity`): it is neither taken
+    as done nor overwritten.
+    """
     path = run_path(out, agent, run)
     if not path.is_file():
         return False
@@ -132,6 +178,7 @@ def run_complete(out: str | Path, agent: str, run: int, steps: int, checkpoint: 
         d = load_run(path)
     except ValueError:
         return False
+    check_identity(d, path, agent=agent, run=run, seed=seed)
     if d["reward"].shape != (steps,) or d["reward"].dtype != np.int8:
         return False
     if checkpoint:
@@ -146,12 +193,55 @@ def run_complete(out: str | Path, agent: str, run: int, steps: int, checkpoint: 
     return True
 
 
+def check_out_dir(path: str | Path, flag: str = "--out") -> Path:
+    """``path`` as a Path, or ValueError if it (or a folder above it) is a file: a results
+    directory must be a new or an existing directory."""
+    path = Path(path)
+    for p in (path, *path.parents):
+        if p.exists():
+            if not p.is_dir():
+                where = "" if p == path else f" ({p} is a file)"
+                raise ValueError(f"{flag} {path}: not a directory{where}; give a new directory or an existing "
+                                 f"results directory")
+            break
+    return path
+
+
+def require_dir(path: str | Path, holds: str) -> Path:
+    """``path`` as a Path, or ValueError unless it is an existing directory (one that ``holds``)."""
+    path = Path(path)
+    if not path.is_dir():
+        what = "a file" if path.exists() else "no such directory"
+        raise ValueError(f"{path}: {what}; give a directory with {holds}")
+    return path
+
+
+def check_out_file(path: str | Path, flag: str = "--output") -> Path:
+    """``path`` as a Path for a report to be written to, or ValueError if it is a directory
+    or a folder above it is a file; missing folders above it are made."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{flag} {path}: a directory; give a file name, e.g. {path / 'report.md'}")
+    for q in path.parents:
+        if q.exists():
+            if not q.is_dir():
+                raise ValueError(f"{flag} {path}: {q} is a file, not a folder; give a path in a directory")
+            break
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
 def list_runs(out: str | Path, agent: str) -> list[int]:
     """Indices of the run files present for ``agent``, sorted (no loading)."""
     d = Path(out) / agent
     if not d.is_dir():
         return []
     return sorted(int(m.group(1)) for p in d.iterdir() if (m := _RUN_RE.match(p.name)))
+
+
+def count_runs(out: str | Path) -> int:
+    """Run files (``<agent>/run_<i>.npz``) under ``out`` at any depth (a sweep's or ablation's points too)."""
+    return sum(1 for p in Path(out).rglob("run_*.npz") if _RUN_RE.match(p.name))
 
 
 def list_agents(out: str | Path) -> list[str]:
@@ -166,23 +256,44 @@ def list_agents(out: str | Path) -> list[str]:
     return [a for a in order if a in present] + sorted(a for a in present if a not in order)
 
 
-def load_agent(out: str | Path, agent: str) -> dict[str, np.ndarray]:
+def load_agent(out: str | Path, agent: str, warn=None) -> dict[str, Any]:
     """All runs of one agent stacked: ``reward`` int8[R, T] and per-run vectors (good, bad, ...).
 
-    Runs whose length differs from the most common length are skipped (they
-    belong to no consistent experiment); unreadable files raise ValueError.
+    Every file must be the run its path names (agent, run index and, with a manifest, the
+    seed ``run_seed(S, agent, i)``); one that is not raises ValueError.  Runs whose length
+    differs from the manifest's ``steps`` (without a manifest: from the most common length)
+    are left out, each named in a warning line (``warn(line)``, default: printed to standard
+    error); ``left_out`` lists them as ``[(path, length)]``.
     """
     runs = list_runs(out, agent)
     if not runs:
         raise ValueError(f"no runs of agent {agent!r} in {out}")
-    loaded = [load_run(run_path(out, agent, i)) for i in runs]
+    try:
+        config = read_manifest(out).get("config", {})
+    except ValueError:
+        config = {}
+    from experiments.seeds import run_seed
+
+    s = config.get("seed")
+    loaded = [load_run(run_path(out, agent, i), agent=agent, run=i,
+                       seed=None if s is None else run_seed(int(s), agent, i)) for i in runs]
     lengths = [d["reward"].shape[0] for d in loaded]
-    steps = max(set(lengths), key=lengths.count)
+    steps = int(config["steps"]) if "steps" in config else max(set(lengths), key=lengths.count)
+    whose = "the manifest says" if "steps" in config else "the other runs have"
+    left_out = [(run_path(out, agent, i), n) for i, n in zip(runs, lengths) if n != steps]
+    warn = warn or (lambda line: print(line, file=sys.stderr))
+    for path, n in left_out:
+        warn(f"horde: warning: {path} holds {n:,} rewards, {whose} {steps:,} steps: left out "
+             f"(an incomplete run; the same `horde run` command runs it again)")
     loaded = [d for d in loaded if d["reward"].shape[0] == steps]
-    res = {"reward": np.stack([d["reward"] for d in loaded])}
+    if not loaded:
+        raise ValueError(f"no complete run of agent {agent!r} in {out}: none of its {len(runs)} run "
+                         f"files holds {steps:,} rewards")
+    res: dict[str, Any] = {"reward": np.stack([d["reward"] for d in loaded])}
     for k in ("run", "good", "bad", "resets", "seed", "seconds"):
         res[k] = np.array([d[k] for d in loaded])
     res["cpu_seconds"] = np.array([d.get("cpu_seconds", np.nan) for d in loaded], dtype=np.float64)
+    res["left_out"] = left_out
     return res
 
 
@@ -217,6 +328,10 @@ def read_json(path: str | Path, missing: str) -> dict[str, Any]:
         return json.loads(p.read_text())
     except FileNotFoundError:
         raise ValueError(missing) from None
+    except NotADirectoryError:  # a file where the directory should be
+        raise ValueError(f"{missing} ({p.parent} is a file)") from None
+    except IsADirectoryError:
+        raise ValueError(f"{p} is a directory, not a JSON file") from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p} is not valid JSON: {exc}") from None
 
@@ -299,6 +414,7 @@ def manifest_config(out: str | Path) -> ExperimentConfig:
 
 
 __all__ = ["run_path", "agent_path", "create_temp", "atomic_path", "write_run", "load_run", "run_complete",
-           "list_runs", "list_agents", "load_agent", "code_version", "read_manifest", "prepare_dir",
+           "list_runs", "count_runs", "list_agents", "load_agent", "check_identity", "expected_seed", "check_out_dir",
+           "check_out_file", "require_dir", "code_version", "read_manifest", "prepare_dir",
            "remove_stale_temps",
            "manifest_config", "MANIFEST", "EXTENT_FIELDS"]

@@ -54,6 +54,8 @@ MULTI = "N3+N7+N23"
 LAYERS = ("N3", "N7", "N23")
 
 HOLDS, NOT_HOLDS, INCONCLUSIVE = "holds", "does not hold", "inconclusive"
+NOT_ESTIMABLE = "–"
+"""How the markdown shows a number the runs cannot give (NaN; null in JSON)."""
 
 
 # --------------------------------------------------------------------------- data
@@ -66,6 +68,9 @@ class AgentData:
     source: str
     swap_rewards_at: int | None = None
     """The step the rewards swapped at in these runs (moving rewards), None: never."""
+    left_out: tuple = ()
+    """Run files of this agent not in ``reward``: ``(path, length)`` of each whose length is not the
+    manifest's steps (experiments.store.load_agent, which names each on standard error)."""
 
     @property
     def runs(self) -> int:
@@ -81,6 +86,8 @@ class AgentData:
     def window_per_step(self, start: float, stop: float) -> np.ndarray:
         """Per run: mean reward per step over steps [start*T, stop*T)."""
         a, b = int(round(start * self.steps)), max(int(round(stop * self.steps)), int(round(start * self.steps)) + 1)
+        if a >= self.steps:  # runs too short for this window (--steps 1): not estimable, no numpy warning
+            return np.full(self.runs, np.nan)
         return self.reward[:, a:b].mean(axis=1, dtype=np.float64)
 
     def early(self) -> np.ndarray:
@@ -161,7 +168,8 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
     unique = {d.resolve(): d for d in reversed(experiment_dirs(paths))}  # the first spelling kept
     for d in reversed(list(unique.values())):
         for agent in store.list_agents(d):
-            a = AgentData(agent, store.load_agent(d, agent)["reward"], str(d))
+            loaded = store.load_agent(d, agent)
+            a = AgentData(agent, loaded["reward"], str(d), left_out=tuple(loaded["left_out"]))
             if agent in data:
                 clashes.setdefault(agent, [data[agent]]).append(a)
             else:
@@ -471,8 +479,10 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
     if not agents:
         return _claim(6, statement, criterion, [], missing=["the moving-rewards sweep, `horde run moving-rewards`"])
     tests, info, learned = [], [], {}
+    table: dict[str, dict[str, Any]] = {}  # agent -> priorities -> recovery (estimate, lo, hi), for screens
     for a in agents:
         st = {p: recovery_stats(data, a, p) for p in ("static", "oracle", "learned")}
+        table[a] = {p: list(r["recovery"]) for p, r in st.items() if r is not None}
         o, lr, sc = st["oracle"], st["learned"], st["static"]
         learned[a] = lr
         if o is not None:
@@ -499,6 +509,8 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
     for b in baselines:
         pb = next(p for x, p, _ in found if x == b)
         rb = recovery_stats(data, b, pb)
+        if rb is not None:
+            table[b] = {pb: list(rb["recovery"])}
         info += _recovery_info(data, b, pb, rb)
         for a in agents:
             lr = learned[a]
@@ -527,7 +539,7 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
     verdict = combine(t["verdict"] for t in tests)
     if not baselines and verdict == HOLDS:
         verdict = f"{HOLDS} (partial: against static priorities; the comparison with mono is pending)"
-    return _claim(6, statement, criterion, tests + info, verdict=verdict)
+    return dict(_claim(6, statement, criterion, tests + info, verdict=verdict), recovery=table)
 
 
 CLAIMS = (claim1, claim2, claim3, claim4, claim5, claim6)
@@ -579,7 +591,9 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
             "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
             "sources": {"read": [str(d) for d in dirs] + [f"{d} (moving-rewards sweep)"
                                                            for d in find_moving(paths)],
-                        "skipped": skipped},
+                        "skipped": skipped,
+                        "left_out": {str(p): f"{n:,} rewards, not the manifest's {a.steps:,} steps"
+                                     for a in data.values() for p, n in a.left_out}},
             "definitions": {
                 "total": "reward accumulated over a run; mean and 95% t-interval over runs",
                 "early_per_step": f"mean reward per step over the first {EARLY_FRACTION:.0%} of steps",
@@ -587,7 +601,10 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
                 "t50_steps": (f"steps until the run-averaged reward per step (blocks of T/{T50_BLOCKS}, "
                               f"moving average of {T50_SMOOTH}) reaches half its final level; bootstrap CI"),
                 "verdicts": "A > B holds if the 95% CI of A - B is above 0, does not hold if below, else "
-                            "inconclusive; a claim holds if all its tests hold"}}
+                            "inconclusive; a claim holds if all its tests hold",
+                "not estimable": f"{NOT_ESTIMABLE} (null in JSON): the runs cannot give the number (a CI "
+                                 f"from one run, a window longer than the run, a t50 whose final level "
+                                 f"is not above 0)"}}
 
 
 # --------------------------------------------------------------------------- output
@@ -613,7 +630,7 @@ def _num(x: float, digits: int = 1) -> str:
     if x == math.inf:
         return "never"  # a recovery that no window reaches
     if x is None or not math.isfinite(x):
-        return "n/a"
+        return NOT_ESTIMABLE
     return f"{x:.3g}" if digits >= 4 else f"{x:.{digits}f}"
 
 
@@ -636,6 +653,11 @@ def to_markdown(report: dict[str, Any]) -> str:
         lines += ["Results read from: " + ", ".join(f"`{d}`" for d in sources["read"]) + "."]
         if sources["skipped"]:
             lines += ["Skipped: " + "; ".join(f"`{d}` ({why})" for d, why in sources["skipped"].items()) + "."]
+        if sources.get("left_out"):
+            lines += [f"Left out: {len(sources['left_out'])} incomplete run"
+                      f"{'s' if len(sources['left_out']) != 1 else ''} (the same `horde run` command runs "
+                      f"them again): " + "; ".join(f"`{p}` ({why})" for p, why in sources["left_out"].items())
+                      + "."]
         lines += [""]
     for c in report["claims"]:
         size = f" ({c['size']})" if "size" in c else ""
@@ -655,12 +677,14 @@ def to_markdown(report: dict[str, Any]) -> str:
 def emit(text: str, output: str | Path | None) -> None:
     """Write a report to the file ``output``, or to standard output."""
     if output:
-        Path(output).write_text(text + "\n")
+        store.check_out_file(output).write_text(text + "\n")
     else:
         sys.stdout.write(text + "\n")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    if args.output:
+        store.check_out_file(args.output)  # before the work, not after it
     report = build_report(args.out)
     for d, why in report["sources"]["skipped"].items():
         print(f"horde report: skipped {d}: {why}", file=sys.stderr)

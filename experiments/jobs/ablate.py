@@ -40,7 +40,7 @@ import numpy as np
 
 from experiments import store
 from experiments.jobs import batch, sweep
-from experiments.config import (PRESETS, ExperimentConfig, RunConfig, diff_configs, parse_set,
+from experiments.config import (GROUPS, PRESETS, ExperimentConfig, RunConfig, diff_configs, parse_set,
                                 parse_value, validate)
 
 ABLATE_FILE = "ablate.json"
@@ -49,7 +49,9 @@ FIGURE_NAME = "ablate.png"
 EXPERIMENTS = ("single-res", "multi-res")
 BASELINE = "baseline"
 DEFAULT_RUNS = 20
-CAUSE_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("agent", "steps"))
+# Not the baselines' groups (mono, dqn, ppo): the ablation runs the paper's agents only
+# (brownian and place maps), so a baseline's setting would change no run.
+CAUSE_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("agent", "steps", *GROUPS))
 
 # The candidate causes (issue 12): (cause, what it tests, in the default list).
 CAUSES: tuple[tuple[str, str, bool], ...] = (
@@ -128,6 +130,12 @@ def parse_cause(text: str) -> Cause:
             continue
         key, sep, value = part.partition("=")
         key = key.strip()
+        group = key.split(".", 1)[0]
+        if group in GROUPS:
+            raise ValueError(f"cause {text!r}: {group} settings are the {group} baseline's, and the ablation "
+                             f"runs only the paper's agents (brownian, N10..N90, N3, N7, N23, N3+N7+N23), so "
+                             f"it would change no run; tune a baseline with `horde run baselines --set "
+                             f"{part}`")
         if not sep or key not in CAUSE_KEYS:
             raise ValueError(f"cause {text!r}: {part!r} is neither KEY=VALUE with KEY one of "
                              f"{', '.join(CAUSE_KEYS)} nor a transform ({', '.join(AGENT_TRANSFORMS)})")
@@ -270,6 +278,7 @@ def run_ablation(causes: Sequence[str] = DEFAULT_CAUSES, out: str | Path = "resu
     Returns the summed outcome and the pair run (None without one).
     """
     t0 = time.perf_counter()
+    store.check_out_dir(out)
     bases = base_configs(runs, steps, seed, set_items, agents)
     singles = list(dict.fromkeys([Cause()] + [parse_cause(c) for c in causes]))
     extras = [parse_cause(c) for c in extra] if pairs else []
@@ -511,6 +520,29 @@ def _mark(verdict: str) -> str:
     return _MARK.get(kind, "–")
 
 
+def moved_text(row: Mapping[str, Any]) -> str:
+    """The claims a cause moves towards the paper, and away from it: ``1, 3 (away: 4)``, ``–`` for none."""
+    return (", ".join(map(str, row.get("moved", []))) or "–") + (
+        f" (away: {', '.join(map(str, row['moved_away']))})" if row.get("moved_away") else "")
+
+
+SCREEN_LEGEND = ("claims 1-5 per decision: ✓ holds, ✗ does not hold, ? inconclusive, – agents missing; "
+                 "moves: the claims a cause moves towards the paper against the baseline (away: from it), "
+                 "– none")
+
+
+def screen_summary(rep: Mapping[str, Any]) -> list[str]:
+    """The lines `horde ablate` prints: a legend, then per cause its five verdicts and moves, in the
+    words of the markdown table."""
+    rows = [r for r in rep["rows"] if r.get("present")]
+    width = max([len(r["cause"]) for r in rows] + [5])
+    lines = [SCREEN_LEGEND, f"{'cause':<{width}}  1 2 3 4 5  moves"]
+    for r in rows:
+        marks = " ".join(_mark(v) for v in r["per_decision"]["verdicts"])
+        lines.append(f"{r['cause']:<{width}}  {marks}  {moved_text(r)}")
+    return lines
+
+
 def _f(x: Any, fmt: str) -> str:
     return "n/a" if x is None or not isinstance(x, (int, float)) or not math.isfinite(x) else format(x, fmt)
 
@@ -549,8 +581,7 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
              "Totals are rewards per run; t50 in decisions.", "", head + " moves claims |", sep + "---|"]
     for r in rows:
         n = r["per_decision"]
-        moved = (", ".join(map(str, r.get("moved", []))) or "–") + (
-            f" (away: {', '.join(map(str, r['moved_away']))})" if r.get("moved_away") else "")
+        moved = moved_text(r)
         lines.append(f"| {r['cause']} | {r['seconds_per_decision'] * 1000:.0f} ms × "
                      f"{r['frames_per_decision']:.3f} frames | " + " | ".join(
                          _cells(n, r["seconds_per_decision"], False)) + f" | {moved} |")
@@ -595,7 +626,7 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
                                gridspec_kw={"width_ratios": [1, 1.2]})
     a.axvspan(3.5 * 0.75, 3.5 * 1.25, color="tab:green", alpha=0.15, label="paper: about 3.5")
     for yi, r in zip(y, rows):
-        for key, fmt, dy, label in (("per_decision", "o", 0.12, "150,000 decisions"),
+        for key, fmt, dy, label in (("per_decision", "o", 0.12, f"{r['per_decision']['steps']:,} decisions"),
                                     ("equal_time", "s", -0.12, "at the baseline's game time")):
             c5 = r.get(key, {}).get("c5")
             if c5 is None or not all(math.isfinite(v) for v in (c5["ratio"], *c5["ci95"])):
@@ -674,7 +705,8 @@ def _causes_help() -> str:
 
 
 EPILOG = f"""\
-Causes (default: every one marked on; --causes replaces the list):
+Causes ({"default: all of them" if all(on for _, _, on in CAUSES) else
+          "default: all but those marked 'not in the default list'"}; --causes replaces the list):
 {_causes_help()}
 A cause is KEY=VALUE for any run parameter, a transform ({', '.join(AGENT_TRANSFORMS)}),
 or several joined by '+'; run parameters:
@@ -684,8 +716,9 @@ different parameters) that move most claims are run together, and also
 {', '.join(EXTRA_COMBINATIONS)} (the paper's own bounds: frame_skip 1, dt <= 24 ms).
 
 Each cause runs both experiments' agents (single-res: brownian, N10..N90; multi-res:
-N3, N7, N23, N3+N7+N23), {DEFAULT_RUNS} runs x 150000 decisions each, into
+N3, N7, N23, N3+N7+N23), {DEFAULT_RUNS} runs x 150000 decisions each (--runs, --steps), into
 OUT/<cause>/<experiment>/ (normal results directories: `horde report` works on them).
+The baselines' settings (mono.*, dqn.*, ppo.*) are not causes: no agent here uses them.
 Seeds are common random numbers across causes. Resumable: re-running the same
 command skips the runs on disk; all causes' runs share one Ray task pool.
 At the end OUT/{REPORT_STEM}.md, .json and OUT/{FIGURE_NAME} hold the table (also:
@@ -702,10 +735,7 @@ def cmd_ablate(args: argparse.Namespace) -> int:
     print(f"ablation: {outcome.done} runs done, {outcome.skipped} already on disk, {len(outcome.failed)} failed, "
           f"{outcome.seconds:.1f} s -> {out}" + (f"; pair {pair}" if pair else ""))
     rep, paths = write_ablation_report(out)
-    for r in rep["rows"]:
-        if r.get("present"):
-            print(f"{r['cause']}: verdicts {' '.join(_mark(v) for v in r['per_decision']['verdicts'])}, "
-                  f"moves claims {', '.join(map(str, r['moved'])) or 'none'}")
+    print("\n".join(screen_summary(rep)))
     print(f"summary: {', '.join(map(str, paths))}")
     return batch.failures_exit(outcome)
 
@@ -713,6 +743,8 @@ def cmd_ablate(args: argparse.Namespace) -> int:
 def cmd_ablate_report(args: argparse.Namespace) -> int:
     from experiments.analysis.report import emit, to_json
 
+    if args.output:
+        store.check_out_file(args.output)
     rep = build_ablation_report(args.out)
     emit(to_json(_strip(rep)) if args.format == "json" else ablation_to_markdown(rep), args.output)
     return 0

@@ -18,7 +18,8 @@ by a killed job.  ``--address`` joins an existing cluster on purpose, and
 first of all: a cluster that does not answer within ``CONNECT_TIMEOUT_S`` is one
 ``horde run: error:`` line, and nothing has been written to OUT.
 
-On a cluster (``pip install 'neorl-horde[cluster]'`` for Ray Jobs)::
+On a cluster (``pip install -e ".[cluster]"`` in the repository's root, for Ray Jobs; the
+package is on no index)::
 
     ray job submit --address http://HEAD:8265 --working-dir . -- \\
         horde run single-res --address auto --out /shared/results/single-res
@@ -68,7 +69,7 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
     """
     out_dir = Path(out_dir)
     agent = run_config.agent
-    if not store.run_complete(out_dir, agent, run, run_config.steps, checkpoint):
+    if not store.run_complete(out_dir, agent, run, run_config.steps, checkpoint, seed=seed):
         result, cpu_seconds = _run_agent(run_config, seed, checkpoint)
         reward = np.asarray(result.reward)
         if reward.dtype != np.int8:
@@ -82,7 +83,7 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
                         resets=int(result.resets), seed=seed, seconds=float(result.seconds),
                         frames=int(result.frames) if result.frames else None,
                         cpu_seconds=cpu_seconds)
-    d = store.load_run(store.run_path(out_dir, agent, run))
+    d = store.load_run(store.run_path(out_dir, agent, run), agent=agent, run=run, seed=seed)
     return {"agent": agent, "run": run, "total": int(d["reward"].sum(dtype=np.int64)),
             "seconds": float(d["seconds"]), "good": int(d["good"]), "bad": int(d["bad"])}
 
@@ -155,6 +156,8 @@ def plan(cfg: ExperimentConfig, out: str | Path, checkpoint: bool = False,
          min_task_seconds: float = 0.5) -> tuple[list[Task], int]:
     """Tasks for the runs not complete on disk, costliest first; and the number of runs skipped.
 
+    A run file shorter than ``cfg.steps`` is not complete (its run is done again); one whose
+    agent, run index or seed contradicts its path is refused (ValueError, naming the file).
     Short runs are grouped (up to ``min_task_seconds`` of estimated work per
     task) so that per-task overhead stays small; grouping never changes a
     result, since each run's seed and file are its own.
@@ -162,7 +165,8 @@ def plan(cfg: ExperimentConfig, out: str | Path, checkpoint: bool = False,
     tasks: list[Task] = []
     skipped = 0
     for agent in cfg.agents:
-        todo = [i for i in range(cfg.runs) if not store.run_complete(out, agent, i, cfg.steps, checkpoint)]
+        todo = [i for i in range(cfg.runs)
+                if not store.run_complete(out, agent, i, cfg.steps, checkpoint, seed=run_seed(cfg.seed, agent, i))]
         skipped += cfg.runs - len(todo)
         cost = run_cost(agent, cfg.steps)
         per_task = max(1, min(16, int(min_task_seconds / max(cost, 1e-9))))
@@ -301,8 +305,19 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
     largest node, a tqdm bar over ``ray.wait``, every failed run named (a run whose file
     is complete despite its task's error counts as done), Ctrl-C stops the runs in
     flight (their tasks die with this driver; only whole run files stay). Starts (and
-    stops) a local Ray instance unless ``address`` is given.
+    stops) a local Ray instance unless ``address`` is given. Ctrl-C raises KeyboardInterrupt
+    saying how many whole runs are on disk and that the same command resumes (counted after the
+    local instance is down, so no writer is left).
     """
+    try:
+        _dispatch(jobs, outcome, workers=workers, address=address, checkpoint=checkpoint,
+                  progress=progress, desc=desc, file=file)
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(interrupted_message(outcome.out)) from None
+
+
+def _dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None, address: str | None,
+              checkpoint: bool, progress: bool, desc: str, file) -> None:
     from tqdm import tqdm
 
     if not jobs:
@@ -321,6 +336,9 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
         pending = list(reversed(jobs))  # pop() from the end = the first job first
         bar = tqdm(total=sum(len(j.task.runs) for j in jobs), unit="run", desc=desc,
                    disable=not progress, file=file, dynamic_ncols=True, smoothing=0.05)
+        # Said once, until the first task returns: on a cold numba cache the first runs spend a
+        # minute or two compiling, and the bar would sit at 0 with no hint why.
+        bar.set_postfix_str("first runs compile the kernels (a minute or two on a cold cache)")
         try:
             while pending or in_flight:
                 while pending and len(in_flight) < window:
@@ -340,7 +358,12 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
                         outcome.done += len(t.runs)
                     except Exception as exc:  # noqa: BLE001 - every failure is reported by name
                         for i in t.runs:
-                            if store.run_complete(j.out, t.agent, i, j.cfg.steps, checkpoint):
+                            try:
+                                complete = store.run_complete(j.out, t.agent, i, j.cfg.steps, checkpoint,
+                                                              seed=run_seed(j.cfg.seed, t.agent, i))
+                            except ValueError:
+                                complete = False
+                            if complete:
                                 outcome.done += 1
                             else:
                                 outcome.failed[f"{j.prefix}{t.agent}/run_{i}"] = _short_error(exc)
@@ -360,6 +383,13 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
             # (after Ctrl-C, or a worker that crashed), not only at the next start.
             for out in {j.out for j in jobs}:
                 store.remove_stale_temps(out)
+
+
+def interrupted_message(out: str | Path) -> str:
+    """What Ctrl-C leaves: how many whole run files are kept under ``out``, and how to go on."""
+    n = store.count_runs(out)
+    return (f"interrupted: {n:,} finished run{'s' if n != 1 else ''} kept in {out} (the runs in flight "
+            f"are lost); run the same command again to resume")
 
 
 def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | None = None,
@@ -383,7 +413,7 @@ def run_experiment(cfg: ExperimentConfig, out: str | Path, *, workers: int | Non
             require_sb3()
         except ImportError as exc:  # before any Ray work or any file
             raise ValueError(str(exc)) from None
-    out = Path(out)
+    out = store.check_out_dir(out)
     # A cluster is joined before anything is written: a bad --address leaves OUT untouched.
     ray, joined = init_ray(workers, address) if address else (None, False)
     try:
@@ -408,11 +438,12 @@ def summarize(out: str | Path, agents: Iterable[str] | None = None) -> list[dict
     for agent in agents or store.list_agents(out):
         if not store.list_runs(out, agent):
             continue
-        r = store.load_agent(out, agent)["reward"]
+        loaded = store.load_agent(out, agent)
+        r = loaded["reward"]
         totals = r.sum(axis=1, dtype=np.int64)
         m, lo, hi = mean_ci(totals)
         rows.append({"agent": agent, "runs": int(r.shape[0]), "steps": int(r.shape[1]),
-                     "total_mean": m, "total_ci95": [lo, hi]})
+                     "total_mean": m, "total_ci95": [lo, hi], "left_out": len(loaded["left_out"])})
     return rows
 
 
@@ -426,7 +457,8 @@ def format_summary(rows: list[dict[str, Any]]) -> str:
         lo, hi = r["total_ci95"]
         ci = f"[{f(lo)}, {f(hi)}]" if math.isfinite(lo) else "n/a (needs >= 2 runs)"
         lines.append(f"{r['agent']:<{width}}  runs {r['runs']:>4}  mean total reward {f(r['total_mean']):>9}"
-                     f"  95% CI {ci}")
+                     f"  95% CI {ci}" + (f"  ({r['left_out']} incomplete run file{'s' if r['left_out'] != 1 else ''}"
+                                         f" left out)" if r.get("left_out") else ""))
     return "\n".join(lines)
 
 
@@ -451,7 +483,7 @@ and ppo (Stable-Baselines3: pip install -e ".[baselines]"). Their fields are gro
 [dqn] table in TOML.
 
 Ray: with no --address a fresh local instance is started (never one found via
-RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):
+RAY_ADDRESS). On a cluster (from the repository's root: pip install -e ".[cluster]"):
   ray job submit --address http://HEAD:8265 --working-dir . -- \\
       horde run single-res --address auto --out /shared/results/single-res
 OUT must then be on a filesystem every node sees.

@@ -214,16 +214,61 @@ def cmd_run(args) -> int:
                               agents_at=agents_at)
     print(f"{base.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
           f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
-    from experiments.analysis.report import build_report, to_markdown
-
-    from experiments.analysis.report import load_results
+    from experiments.analysis.report import build_report, load_results, to_json, to_markdown
 
     fig = figure(load_results([out]), out / f"{FIGURE_STEM}.png")
     print(f"figure: {fig}")
     rep = build_report([out])
+    paths = []
+    for name, text in (("report.md", to_markdown(rep)), ("report.json", to_json(rep))):
+        with store.atomic_path(out / name, suffix=Path(name).suffix) as tmp:
+            tmp.write_text(text + "\n")
+        paths.append(out / name)
     c6 = next(c for c in rep["claims"] if c["claim"] == 6)
-    print(to_markdown({"agents": {}, "claims": [c6], "definitions": {}}).split("\n", 4)[-1])
+    print("\n".join(screen_claim6(c6)))
+    print(f"full report (every test, reward per step after the swap): {', '.join(map(str, paths))} "
+          f"(also: horde report {out})")
     return batch.failures_exit(outcome)
+
+
+def _steps(x: float | None) -> str:
+    """A recovery in steps: ``never`` (inf), ``–`` (not estimable), else with thousands separators."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    return "never" if x == NEVER else f"{x:,.0f}"
+
+
+def screen_claim6(c6: dict[str, Any]) -> list[str]:
+    """Claim 6 for the screen: its verdict, a table of recoveries (agent x priorities), then each
+    test of the claim as ``verdict  test: estimate [95% CI]``, the verdict first."""
+    lines = [f"claim 6: {c6['verdict']} ({c6.get('size', '')})", f"  {c6['statement']}"]
+    table = c6.get("recovery", {})
+    if table:
+        width = max([len(a) for a in table] + [len("agent")]) + 2
+        lines += ["recovery after the swap, steps: estimate [95% CI] (never: no "
+                  f"{RECOVERY_WINDOW:,}-step window reaches {RECOVERY_FRACTION:.0%} of the control's reward)",
+                  ("  " + f"{'agent':<{width}}" + "".join(f"{m:<22}" for m in MODES)).rstrip()]
+        for a, row in table.items():
+            cells = [f"{_steps(row[m][0])} [{_steps(row[m][1])}, {_steps(row[m][2])}]" if m in row else "–"
+                     for m in MODES]
+            lines.append(("  " + f"{a:<{width}}" + "".join(f"{c:<22}" for c in cells)).rstrip())
+        if any(len(row) == 1 for row in table.values()):
+            lines.append("  (–: a learner of the reward alone has no priorities; it runs once, as static)")
+    tests = [t for t in c6["tests"] if t["verdict"] != "n/a"]
+    if tests:
+        lines.append("tests of the claim (verdict, test: estimate [95% CI] in steps):")
+        vw = max(len(t["verdict"]) for t in tests)
+        for t in tests:
+            est, (lo, hi) = t["estimate"], t["ci95"]
+            lines.append(f"  {t['verdict']:<{vw}}  {t['test']}: {_steps(est)} [{_steps(lo)}, {_steps(hi)}]")
+    from experiments.analysis.report import RECOVERY_GOAL, _at_most_verdict
+
+    goal = [f"{a} {_at_most_verdict(row['learned'][1], row['learned'][2], RECOVERY_GOAL)}"
+            for a, row in table.items() if "learned" in row]
+    if goal:
+        lines.append(f"goal, not the claim (learned priorities recover within {RECOVERY_GOAL:,} steps): "
+                     + ", ".join(goal))
+    return lines
 
 
 # --------------------------------------------------------------------------- the figure

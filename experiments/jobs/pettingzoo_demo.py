@@ -52,9 +52,11 @@ def demo(agent: str = "N3+N7+N23", steps: int = 5_000, seed: int = 0,
     good = bad = resets = 0
     paid = np.zeros(len(env.resolutions), dtype=np.float64)  # learner rewards, per map
     offsets = env.mapset.offsets[:-1]
-    t0 = time.perf_counter()
+    t0 = t1 = time.perf_counter()
     for t in tqdm(range(steps), disable=not progress, desc=f"pettingzoo {policy.config.name}",
                   unit="step"):
+        if t == 1:  # speed from the 2nd step on: the first compiles or loads the kernels
+            t1 = time.perf_counter()
         actions = policy.act(observations)
         env.unwrapped.render_arrow = policy.arrow  # drawn only when rendering
         observations, rewards, terminations, truncations, infos = env.step(actions)
@@ -66,11 +68,12 @@ def demo(agent: str = "N3+N7+N23", steps: int = 5_000, seed: int = 0,
         resets += body["board_reset"]
         paid += np.add.reduceat(np.fromiter(map(rewards.__getitem__, env.learner_names),
                                             np.float64, len(env.learner_names)), offsets)
-    seconds = time.perf_counter() - t0
+    end = time.perf_counter()
     env.close()
     out = {"agent": policy.config.name, "agents": len(env.possible_agents), "steps": steps,
            "seed": seed, "reward": float(trace.sum()), "good": good, "bad": bad,
-           "resets": resets, "seconds": seconds, "steps_per_s": steps / seconds,
+           "resets": resets, "seconds": end - t0, "first_step_seconds": t1 - t0,
+           "steps_per_s": (steps - 1) / (end - t1) if steps > 1 else float("nan"),
            "learner_rewards": {sp.name: int(paid[m]) for m, sp in enumerate(env.specs)}}
     if check:
         from envs.waterworld import GameParams
@@ -107,6 +110,10 @@ def bench_pettingzoo(steps: int = 20_000, seed: int = 0, agent: str = "N3+N7+N23
 
 
 def main(args) -> int:
+    from experiments.views.display import require_window
+    from experiments.views.play import speed_text
+
+    require_window(args.render)
     if args.bench:
         r = bench_pettingzoo(args.steps, args.seed, args.agent)
         print(f"{r['agent']}: {r['steps']:,} steps in {r['seconds']:.2f} s = "
@@ -117,7 +124,7 @@ def main(args) -> int:
              progress=not args.quiet)
     print(f"{r['agent']} through PettingZoo ({r['agents']} agents): {r['steps']:,} steps, "
           f"seed {r['seed']}: reward {r['reward']:+.0f} (GOOD {r['good']}, BAD {r['bad']}, "
-          f"board resets {r['resets']}), {r['steps_per_s']:,.0f} steps/s")
+          f"board resets {r['resets']}), " + speed_text(r["steps_per_s"], "through the dicts"))
     print("learner rewards per map (per step one per stream: 1 for a place map, one per creep "
           "for an object-vector map; none on a dead board): " + ", ".join(f"{k} {v:,}" for k, v in r["learner_rewards"].items()))
     if args.check:
@@ -134,7 +141,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=5_000, help="steps to play (default 5,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
     p.add_argument("--render", choices=["human"], default=None,
-                   help="show the board, the grid and the Q_tot arrow in a window")
+                   help="show the board, the grid and the Q_tot arrow in a window (refused where "
+                        "none can open)")
     p.add_argument("--grid", type=int, default=None, help="overlay an N x N place-cell grid")
     p.add_argument("--check", action="store_true",
                    help="compare the reward trace with the fast loop's (exit 1 if different)")

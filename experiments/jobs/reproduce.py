@@ -6,7 +6,8 @@ the report in ``OUT/report.md`` and ``OUT/report.json``.  Resumable like
 ``horde run``: re-running skips the runs on disk.  ``--quick`` keeps the
 paper's agents and run length (150,000 steps: the claims are about that
 horizon) and scales down only the number of runs, so that the whole thing
-finishes within two minutes on a 2-core machine; its confidence intervals are
+finishes in a few minutes on a 2-core machine (a minute or two more when the numba
+cache is cold and the kernels compile first); its confidence intervals are
 correspondingly wider.
 """
 from __future__ import annotations
@@ -32,8 +33,10 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     from experiments.analysis import report
     from experiments.views import plots
 
+    from experiments import store
+
     file = file or sys.stdout
-    out = Path(out)
+    out = store.check_out_dir(out)
     cfgs = []
     for name in EXPERIMENTS:  # validate everything before any Ray work
         cfg = build_config(name, config, {"seed": seed}, set_items)
@@ -77,12 +80,13 @@ def register(subparsers) -> None:
                     "then the figures (OUT/<experiment>/figures) and the claims report\n"
                     "(OUT/report.md, OUT/report.json).",
         epilog=f"--quick keeps every agent and the 150,000 steps per run and runs fewer runs\n"
-               f"per agent ({quick}): about a minute on 2 cores, wider confidence\n"
+               f"per agent ({quick}): a few minutes on 2 cores, a minute or two more on a\n"
+               f"cold numba cache (the first run compiles the kernels); wider confidence\n"
                f"intervals, so more claims may be inconclusive.\n"
                f"Resumable: re-running skips runs already on disk. --set/--config apply to both\n"
                f"experiments (keys as in `horde run --help`).",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--quick", action="store_true", help=f"fewer runs per agent ({quick}); under 2 minutes")
+    p.add_argument("--quick", action="store_true", help=f"fewer runs per agent ({quick}); a few minutes on 2 cores")
     p.add_argument("--out", metavar="DIR",
                    help="output root (default results/reproduce, or results/quick with --quick)")
     p.add_argument("--seed", type=int, metavar="S", help="experiment seed of both experiments (default 0)")

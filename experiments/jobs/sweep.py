@@ -291,7 +291,7 @@ def run_sweep(base: ExperimentConfig, grid: Grid, out: str | Path, *, workers: i
     t0 = time.perf_counter()
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers}: must be >= 1")
-    out = Path(out)
+    out = store.check_out_dir(out)
     points = grid_points(validate(base), grid)
     if agents_at is not None:
         points = [Point(p.values, validate(replace(p.cfg, agents=tuple(a))))
@@ -554,6 +554,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_sweep_report(args: argparse.Namespace) -> int:
     from experiments.analysis.report import emit
 
+    if args.output:
+        store.check_out_file(args.output)
     rep = build_sweep_report(args.out)
     emit(sweep_to_json(rep) if args.format == "json" else sweep_to_markdown(rep), args.output)
     return 0

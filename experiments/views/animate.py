@@ -247,7 +247,7 @@ def render_gif(rec: Recording, params, out, *, grid: int | None = None, title: s
 
 
 def animate(agent: str | None = None, steps: int = 600, checkpoint=None, grid: int | None = None,
-            seed: int = 0, out="run.gif", train_steps: int = 0, frozen: bool = False,
+            seed: int = 0, out="results/run.gif", train_steps: int = 0, frozen: bool = False,
             fps: int = 25, progress: bool = True) -> Path:
     """Film ``steps`` real env steps of an agent into a GIF of ``steps`` frames; returns the path.
 
@@ -306,6 +306,7 @@ def register(sub) -> None:
                    help="draw the N x N grid of this map (default: the agent's coarsest map)")
     p.add_argument("--seed", type=int, default=0, help="seed of the board and of a fresh agent")
     p.add_argument("--fps", type=int, default=25, help="GIF frames per second (default 25)")
-    p.add_argument("--out", default="run.gif", help="GIF to write (default run.gif)")
+    p.add_argument("--out", default="results/run.gif",
+                   help="GIF to write (default results/run.gif: results/ is git-ignored)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)

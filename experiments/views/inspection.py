@@ -663,8 +663,14 @@ def plot_learning_curve(source, window: int | None = None, label: str | None = N
 
 # --------------------------------------------------------------------------- saving and the CLI
 def save_figure(fig, path) -> Path:
-    """Write ``fig`` as PNG at DPI (fixed size: figsize x DPI pixels) and close it."""
+    """Write ``fig`` as PNG at DPI (fixed size: figsize x DPI pixels) and close it; return the path written.
+
+    A name without an image suffix matplotlib knows gets ``.png`` here (matplotlib would add it
+    silently, and the path returned would not be the file written).
+    """
     path = Path(path)
+    if path.suffix.lstrip(".").lower() not in fig.canvas.get_supported_filetypes():
+        path = path.with_name(path.name + ".png")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
     pyplot().close(fig)
@@ -729,7 +735,9 @@ def inspect_command(args) -> Path:
             if any(sp.v > 1 for sp in agent.specs):
                 what += f"_v{velocity[0]:g},{velocity[1]:g}"
     out = Path(args.out) if args.out else _default_out(path, what)
-    save_figure(fig, out)
+    if out.is_dir():  # a folder: the default name inside it
+        out = out / _default_out(path, what).name
+    out = save_figure(fig, out)
     print(out)
     return out
 
@@ -770,5 +778,7 @@ def register(sub) -> None:
     p.add_argument("--curve", action="store_true", help="learning curve of a results file")
     p.add_argument("--window", type=int, default=None,
                    help="with --curve: moving-average window in steps (default steps / 30)")
-    p.add_argument("--out", default=None, help="PNG to write (default: next to the input)")
+    p.add_argument("--out", default=None,
+                   help="PNG to write (.png added to a name without an image suffix; a directory: "
+                        "the default name inside it; default: next to the input)")
     p.set_defaults(func=main)

@@ -13,7 +13,12 @@ from tqdm import tqdm
 
 def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
          render_mode: str | None = None, grid: int | None = None, progress: bool = True) -> dict:
-    """Play ``steps`` steps; returns totals (reward, captures, resets, steps/s)."""
+    """Play ``steps`` steps; returns totals (reward, captures, resets, steps/s).
+
+    ``steps_per_s`` is timed from the second step on (NaN for one step): the first step
+    compiles or loads the kernels (seconds on a cold numba cache), which is no speed of
+    the door; ``first_step_seconds`` is that step's time.
+    """
     from envs.waterworld import WaterWorldEnv
     from horde.agents import AgentConfig, make_agent
 
@@ -24,8 +29,10 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
     agent = make_agent(config, extent=env.params.extent, seed=seed)
     obs, _ = env.reset(seed=seed)
     total = good = bad = resets = 0
-    t0 = time.perf_counter()
-    for _ in tqdm(range(steps), disable=not progress, desc=f"play {config.name}", unit="step"):
+    t0 = t1 = time.perf_counter()
+    for t in tqdm(range(steps), disable=not progress, desc=f"play {config.name}", unit="step"):
+        if t == 1:
+            t1 = time.perf_counter()
         action = agent.act(obs)
         nxt, reward, terminated, truncated, info = env.step(action)
         agent.learn(obs, action, nxt, info, reward=reward)
@@ -34,17 +41,28 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
         bad += info["captured_bad"]
         resets += info["board_reset"]
         obs = nxt
-    seconds = time.perf_counter() - t0
+    end = time.perf_counter()
     env.close()
     return {"agent": config.name, "steps": steps, "seed": seed, "reward": total, "good": good,
-            "bad": bad, "resets": resets, "seconds": seconds, "steps_per_s": steps / seconds}
+            "bad": bad, "resets": resets, "seconds": end - t0, "first_step_seconds": t1 - t0,
+            "steps_per_s": (steps - 1) / (end - t1) if steps > 1 else float("nan")}
+
+
+def speed_text(steps_per_s: float, where: str) -> str:
+    """``"12,345 steps/s <where> (from step 2 on: step 1 compiles the kernels)"``, or why there is none."""
+    if steps_per_s != steps_per_s:  # NaN: one step
+        return f"no speed {where} from one step (the first step compiles the kernels)"
+    return f"{steps_per_s:,.0f} steps/s {where} (from step 2 on: step 1 compiles the kernels)"
 
 
 def main(args) -> int:
+    from experiments.views.display import require_window
+
+    require_window(args.render)
     r = play(args.agent, args.steps, args.seed, args.render, args.grid, progress=not args.quiet)
     print(f"{r['agent']}: {r['steps']:,} steps, seed {r['seed']}: reward {r['reward']:+.0f} "
           f"(GOOD {r['good']}, BAD {r['bad']}, board resets {r['resets']}), "
-          f"{r['steps_per_s']:,.0f} steps/s through env.step")
+          + speed_text(r["steps_per_s"], "through env.step"))
     return 0
 
 
@@ -59,7 +77,7 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, default=10_000, help="steps to play (default 10,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
     p.add_argument("--render", choices=["human"], default=None,
-                   help="show the board in a matplotlib window")
+                   help="show the board in a matplotlib window (refused where none can open)")
     p.add_argument("--grid", type=int, default=None, help="overlay an N x N place-cell grid")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)

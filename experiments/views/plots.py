@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 from typing import Iterable
 
@@ -244,18 +245,33 @@ def write_summary_csv(data: dict, out_dir: Path, block: int = SUMMARY_BLOCK) -> 
     return path
 
 
+PAPER_TITLES = {"single-res": "Experiment 1, single resolution", "multi-res": "Experiment 2, multiple resolutions",
+                "modalities": "NRES modalities"}
+"""Figure titles of the presets, used only when a directory holds exactly that preset's agents."""
+
+
+def title_of(agents: Iterable[str]) -> str:
+    """The figures' title prefix from the agents actually plotted: a preset's title (the
+    paper's experiments) only when they are exactly its agents, else the agents listed."""
+    from experiments.config import PRESETS
+
+    agents = list(agents)
+    for name, title in PAPER_TITLES.items():
+        if set(agents) == set(PRESETS[name].agents):
+            return title
+    shown = agents if len(agents) <= 6 else agents[:5]
+    more = f" and {len(agents) - len(shown)} more" if len(shown) < len(agents) else ""
+    return ", ".join(map(_label, shown)) + more
+
+
 def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path | None = None) -> list[Path]:
     """All figures of one results directory into ``figures`` (default OUT/figures)."""
-    from experiments import store
     from experiments.analysis.report import load_results
 
     out = Path(out)
     data = load_results([out])
-    name = store.read_manifest(out)["config"].get("name", out.name)
     fig_dir = Path(figures) if figures else out / "figures"
-    exp = {"single-res": "Experiment 1, single resolution", "multi-res": "Experiment 2, multiple resolutions",
-           "modalities": "NRES modalities"}
-    prefix = exp.get(name, name)
+    prefix = title_of(data)
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
     paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")
     paths += plot_discretization(fig_dir)
@@ -264,17 +280,30 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
 
 
 def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[Path]:
-    from experiments.analysis.report import experiment_dirs
+    """The figures of every results directory under ``paths``, and of every moving-rewards sweep
+    there (its figure, OUT/moving-rewards.png); ValueError if there is nothing to draw."""
+    from experiments.analysis.report import experiment_dirs, load_results
+    from experiments.jobs import moving_rewards
 
+    paths = list(paths)
     written = []
     for d in experiment_dirs(paths):
         written += plot_dir(d, window)
+    for d in moving_rewards.find_moving(paths):
+        written.append(moving_rewards.figure(load_results([d]), d / f"{moving_rewards.FIGURE_STEM}.png"))
+    if not written:
+        raise ValueError(f"nothing to plot under {', '.join(map(str, paths))}: no results directory "
+                         f"(with manifest.json) nor moving-rewards sweep")
     return written
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    from experiments.analysis.report import find_results
+
     if args.window < 1:
         raise ValueError(f"--window={args.window}: must be >= 1")
+    for d, why in find_results(args.out)[1].items():
+        print(f"horde plot: skipped {d}: {why}", file=sys.stderr)
     for p in plot_all(args.out, args.window):
         print(p)
     return 0

@@ -1,5 +1,6 @@
 """`horde run moving-rewards`: the preset's grid as one sweep, read by `horde report` as claim 6."""
 import json
+import re
 
 import numpy as np
 
@@ -13,7 +14,21 @@ def test_moving_rewards_job_small(ray_session, tmp_path, capsys):
                "--set", "swap_rewards_at=1200", "--out", str(out), "--no-progress", "--workers", "2"])
     text = capsys.readouterr().out
     assert rc == 0, text
-    assert "Claim 6" in text and (out / "moving-rewards.png").stat().st_size > 0
+    assert "claim 6: " in text and (out / "moving-rewards.png").stat().st_size > 0
+    # the screen: no empty "Definitions:", a recovery table, every test row verdict first
+    assert "Definitions:" not in text and "recovery after the swap" in text
+    lines = text.splitlines()
+    table = lines[lines.index(next(ln for ln in lines if ln.startswith("recovery after"))) + 1:][:2]
+    assert table[0].split() == ["agent", "static", "oracle", "learned"] and table[1].split()[0] == "N7"
+    start = lines.index("tests of the claim (verdict, test: estimate [95% CI] in steps):")
+    tests = [ln for ln in lines[start + 1:] if ln.startswith("  ")]
+    assert tests and all(re.match(r"  (holds|does not hold|inconclusive) +recovery of ", ln) for ln in tests)
+    assert (out / "report.md").read_text().startswith("# neoRL") and (out / "report.json").is_file()
+    # `horde plot` of the sweep draws its figure (it printed nothing before)
+    (out / "moving-rewards.png").unlink()
+    assert main(["plot", str(out)]) == 0
+    assert capsys.readouterr().out.split() == [str(out / "moving-rewards.png")]
+    assert (out / "moving-rewards.png").stat().st_size > 0
     points = sorted(p.name for p in out.iterdir() if p.is_dir())
     assert points == [f"priorities={p},swap_rewards_at={s}" for p in ("learned", "oracle", "static")
                       for s in ("1200", "None")]
@@ -33,7 +48,7 @@ def test_moving_rewards_refuses_priorities_and_a_swap_outside_the_run(tmp_path, 
     assert main(["run", "moving-rewards", "--set", "priorities=learned", "--out", str(tmp_path / "a")]) == 2
     assert "every priorities mode" in capsys.readouterr().err
     assert main(["run", "moving-rewards", "--steps", "1000", "--out", str(tmp_path / "b")]) == 2
-    assert "swap_rewards_at=75000 must be a step inside the run" in capsys.readouterr().err
+    assert "swap_rewards_at=75000 with steps=1000: the swap would never happen" in capsys.readouterr().err
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 

@@ -4,6 +4,7 @@ import numpy as np
 from experiments import store
 from experiments.views import plots
 from experiments.config import ExperimentConfig
+from experiments.seeds import run_seed
 
 
 def test_curves():
@@ -22,7 +23,7 @@ def test_plot_dir_writes_figures(tmp_path):
     for a in agents:
         for i in range(2):
             store.write_run(tmp_path, a, i, reward=(rng.random(2000) < 0.02).astype(np.int8), good=0, bad=0,
-                            resets=0, seed=i, seconds=0.0)
+                            resets=0, seed=run_seed(0, a, i), seconds=0.0)
     paths = plots.plot_dir(tmp_path, window=100)
     names = sorted(p.name for p in paths)
     assert names == sorted([f"{s}.{e}" for s in ("accumulated", "per_step", "discretization")

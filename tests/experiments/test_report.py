@@ -7,6 +7,7 @@ import pytest
 from experiments.analysis import report as R
 from experiments import store
 from experiments.config import ExperimentConfig
+from experiments.seeds import run_seed  # a run file holds its own seed, or it is refused
 
 
 def synth(name, p_good, p_bad=0.0, tau=1.0, runs=30, steps=20_000, seed=0):
@@ -98,7 +99,7 @@ def test_report_from_disk_json_and_markdown(tmp_path):
         a = synth(name, p, runs=5, steps=3000, tau=100)
         for i in range(5):
             store.write_run(tmp_path / "multi", name, i, reward=a.reward[i], good=1, bad=0, resets=0,
-                            seed=i, seconds=0.0)
+                            seed=run_seed(0, name, i), seconds=0.0)
     rep = R.build_report([tmp_path])  # a parent of results directories works too
     doc = json.loads(R.to_json(rep))
     assert set(doc) >= {"agents", "claims"}
@@ -121,7 +122,7 @@ def _write_dir(out, agents, runs, steps, p=0.01):
     for name in agents:
         a = synth(name, p, runs=runs, steps=steps, tau=100)
         for i in range(runs):
-            store.write_run(out, name, i, reward=a.reward[i], good=1, bad=0, resets=0, seed=i, seconds=0.0)
+            store.write_run(out, name, i, reward=a.reward[i], good=1, bad=0, resets=0, seed=run_seed(0, name, i), seconds=0.0)
 
 
 def test_report_refuses_two_sources_of_one_agent_naming_both(tmp_path):
