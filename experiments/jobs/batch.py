@@ -468,6 +468,9 @@ Results: OUT/<agent>/run_<i>.npz (reward int8 per step, good, bad, resets, seed,
 seconds, cpu_seconds) and OUT/manifest.json (full config, code version). Re-running the same
 command resumes: runs already on disk are skipped; more --runs or --agents extend
 the directory; a different configuration (e.g. other --steps) is refused.
+A run file shorter than the steps is not done (it is run again; reports leave it
+out with a warning); one whose agent, run index or seed is not its path's is refused.
+Ctrl-C keeps every finished run; the same command resumes.
 Run i of agent A uses a seed derived from (--seed, A, i) only, so results do not
 depend on --workers, completion order or resuming.
 

@@ -139,6 +139,9 @@ def test_ctrl_c_then_resume(tmp_path):
     _, err = p.communicate(timeout=60)
     done = store.list_runs(out, "N50")
     assert p.returncode == 130, err[:1500] + "\n...\n" + err[-500:]  # a Ray crash names itself first
+    # what is kept, counted once the workers are gone, and how to go on
+    assert (f"horde run: interrupted: {len(done)} finished run{'s' if len(done) != 1 else ''} kept in {out} "
+            f"(the runs in flight are lost); run the same command again to resume") in err, err[-1000:]
     assert 1 <= len(done) < 8  # runs of ~0.4 s, two per task: the job is far from done
     assert not [f for f in (out / "N50").iterdir() if not f.name.startswith("run_")]  # no temp files left
     p2 = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=120)
