@@ -150,18 +150,6 @@ def check_identity(d: Mapping[str, Any], path: str | Path, *, agent: str | None 
                          f"renamed from another run; move it back or delete it (`horde run` then re-runs it)")
 
 
-def expected_seed(out: str | Path, agent: str, run: int) -> int | None:
-    """The seed run ``run`` of ``agent`` must have in OUT, ``run_seed(S, agent, run)`` with S
-    from OUT's manifest; None without a manifest."""
-    from experiments.seeds import run_seed
-
-    try:
-        s = read_manifest(out)["config"]["seed"]
-    except (ValueError, KeyError, TypeError):
-        return None
-    return run_seed(int(s), agent, int(run))
-
-
 def run_complete(out: str | Path, agent: str, run: int, steps: int, checkpoint: bool = False,
                  seed: int | None = None) -> bool:
     """True iff the run's file loads, has ``steps`` rewards, and (with checkpoint) its agent file exists.
@@ -329,7 +317,7 @@ def read_json(path: str | Path, missing: str) -> dict[str, Any]:
     except FileNotFoundError:
         raise ValueError(missing) from None
     except NotADirectoryError:  # a file where the directory should be
-        raise ValueError(f"{missing} ({p.parent} is a file)") from None
+        raise ValueError(f"{missing}; {p.parent} is a file") from None
     except IsADirectoryError:
         raise ValueError(f"{p} is a directory, not a JSON file") from None
     except json.JSONDecodeError as exc:
@@ -414,7 +402,7 @@ def manifest_config(out: str | Path) -> ExperimentConfig:
 
 
 __all__ = ["run_path", "agent_path", "create_temp", "atomic_path", "write_run", "load_run", "run_complete",
-           "list_runs", "count_runs", "list_agents", "load_agent", "check_identity", "expected_seed", "check_out_dir",
+           "list_runs", "count_runs", "list_agents", "load_agent", "check_identity", "check_out_dir",
            "check_out_file", "require_dir", "code_version", "read_manifest", "prepare_dir",
            "remove_stale_temps",
            "manifest_config", "MANIFEST", "EXTENT_FIELDS"]

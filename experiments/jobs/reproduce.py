@@ -30,10 +30,9 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
               seed: int | None = None, set_items: list[str] | None = None, config: str | None = None,
               checkpoint: bool = False, progress: bool = True, file=None) -> int:
     """Run both experiments into OUT, plot them, write the report; return the exit code."""
+    from experiments import store
     from experiments.analysis import report
     from experiments.views import plots
-
-    from experiments import store
 
     file = file or sys.stdout
     out = store.check_out_dir(out)
