@@ -433,14 +433,16 @@ def agent_ranges(out: str | Path, points: Sequence[Mapping[str, Any]]) -> dict[s
     return res
 
 
-def _num(x: Any, digits: int = 1) -> str:
+def _num(x: Any, digits: int = 1, inf: str = "∞") -> str:
+    if isinstance(x, (int, float)) and x == math.inf:
+        return inf  # a ratio whose denominator's time is finite and numerator's never
     if x is None or not isinstance(x, (int, float)) or not math.isfinite(x):
         return "n/a"
     return f"{x:.3g}" if digits >= 4 else f"{x:.{digits}f}"
 
 
-def _ci(ci: Sequence[Any], digits: int = 1) -> str:
-    return f"[{_num(ci[0], digits)}, {_num(ci[1], digits)}]"
+def _ci(ci: Sequence[Any], digits: int = 1, inf: str = "∞") -> str:
+    return f"[{_num(ci[0], digits, inf)}, {_num(ci[1], digits, inf)}]"
 
 
 def _claim_cell(c: Mapping[str, Any]) -> str:
@@ -449,8 +451,10 @@ def _claim_cell(c: Mapping[str, Any]) -> str:
         return "agents missing"
     main = [t for t in c["tests"] if t["verdict"] != "n/a"]
     if len(main) == 1:
-        digits = 4 if "per step" in main[0]["test"] else 2
-        return f"{c['verdict']}: {_num(main[0]['estimate'], digits)} {_ci(main[0]['ci95'], digits)}"
+        t = main[0]
+        digits = t.get("digits", 4 if "per step" in t["test"] else 2)
+        inf = "never" if "recover" in t["test"] else "∞"
+        return f"{c['verdict']}: {_num(t['estimate'], digits, inf)} {_ci(t['ci95'], digits, inf)}"
     held = sum(verdict_kind(t["verdict"]) == "holds" for t in main)
     return f"{c['verdict']} ({held}/{len(main)} tests hold)"
 

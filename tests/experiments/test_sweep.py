@@ -269,3 +269,12 @@ def test_a_test_is_counted_across_points_by_its_key_not_its_point_specific_label
     (test,) = rep["claims"][0]["tests"]
     assert test["test"] == "near zero"
     assert (test["holds"], test["points"]) == (1, 2)
+
+
+def test_a_claim_cell_shows_a_ratio_never_reached_as_infinite():
+    """Claim 3 where N70 never reaches the level: the ratio is infinite, which is a value, not n/a."""
+    inf = float("inf")
+    cell = sweep._claim_cell({"verdict": "does not hold", "tests": [
+        {"test": "steps to 0.0038 per step: N70 / N10 within [0.667, 1.5]", "estimate": inf, "ci95": [2.5, inf],
+         "verdict": "does not hold", "digits": 2}]})
+    assert cell == "does not hold: ∞ [2.50, ∞]"
