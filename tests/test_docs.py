@@ -44,3 +44,15 @@ def test_readme_says_how_learners_are_paid_and_lists_the_pettingzoo_command():
     assert "paid 1.0 on every step its cell holds the body after the move" in readme
     for words in ("horde pettingzoo", "--check", "--bench", "--agents none"):
         assert words in readme
+
+
+def test_rules_give_ples_recorded_counts_and_its_commit():
+    from envs.waterworld import fidelity
+
+    rules = (ROOT / "docs" / "waterworld-rules.md").read_text(encoding="utf-8")
+    assert fidelity.PLE_COMMIT[:7] in rules
+    for (width, fps), ref in fidelity.PLE_RANDOM_THRUSTS.items():
+        assert f"{width} × {width}, {fps:g} fps" in rules, (width, fps)
+        for key in fidelity.COUNTS:
+            mean, se = ref[key]
+            assert f"{mean:.2f} ± {se:.2f}" in rules, (width, fps, key)

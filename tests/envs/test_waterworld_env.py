@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401  (registers horde/WaterWorld-v0)
-from envs.waterworld import GameParams, WaterWorldEnv, WaterWorldState, play_random
+from envs.waterworld import GameParams, WaterWorldEnv, WaterWorldState, fidelity
 
 
 def test_passes_gymnasium_env_checker():
@@ -181,23 +181,38 @@ def test_bad_action_is_refused_with_the_valid_range():
     env5.step(4)
 
 
-# PLE's own counts per 10,000 steps (docs/waterworld-rules.md), mean and standard error.
-PLE = {"good": (189.6, 2.7), "bad": (184.1, 3.4), "resets": (0.64, 0.16)}
+# PLE's own counts per 10,000 random-thrust steps, mean and standard error over its runs, at two
+# settings (envs.waterworld.fidelity.PLE_RANDOM_THRUSTS; how they were recorded: docs/waterworld-rules.md).
+# Our game runs the same protocol (independent runs, each a fresh board played 10,000 steps) and each
+# count must lie within 3 combined standard errors (both samples' s.e. in quadrature) of PLE's.
+FIDELITY_Z = 3.0
+
+
+def _fidelity_z(width, fps, runs, seed):
+    reference = fidelity.reference_for(width, fps)
+    params = GameParams(width=width, height=width, num_creeps=8, fps=fps)
+    return fidelity.z_scores(reference, fidelity.random_thrust_counts(params, runs, seed))
 
 
 def test_statistical_fidelity_to_ple_under_random_thrusts():
-    p = GameParams(width=256, height=256, num_creeps=8, fps=30)
-    kp = p.kernel_params()
-    rng = np.random.default_rng(20211)
-    state = WaterWorldState.dealt(p, rng)
-    blocks = {k: [] for k in PLE}
-    for _ in range(50):  # 50 blocks of 10,000 steps = 500,000 steps
-        g, b, r, _ = play_random(kp, state.player, state.creeps, 10_000, rng, 4)
-        blocks["good"].append(g)
-        blocks["bad"].append(b)
-        blocks["resets"].append(r)
-    for key, (mean, se) in PLE.items():
-        x = np.array(blocks[key], dtype=float)
-        ours, our_se = x.mean(), x.std(ddof=1) / np.sqrt(len(x))
-        combined = np.hypot(se, our_se)
-        assert abs(ours - mean) < 3 * combined, (key, ours, our_se, mean, se)
+    z = _fidelity_z(256, 30, runs=50, seed=20211)  # 500,000 steps
+    assert all(abs(v) < FIDELITY_Z for v in z.values()), z
+
+
+def test_statistical_fidelity_to_ple_at_the_papers_setting():
+    z = _fidelity_z(250, 50, runs=100, seed=20212)  # 250 x 250 at 50 fps: 1,000,000 steps
+    assert all(abs(v) < FIDELITY_Z for v in z.values()), z
+
+
+def test_fidelity_check_tells_the_two_settings_apart():
+    # The check has power: the paper's setting measured against PLE's 256 x 256 / 30 fps counts fails it.
+    params = GameParams()  # 250 x 250, 50 fps
+    z = fidelity.z_scores(fidelity.reference_for(256, 30), fidelity.random_thrust_counts(params, 50, seed=20213))
+    assert abs(z["good"]) > FIDELITY_Z and abs(z["bad"]) > FIDELITY_Z, z
+
+
+def test_fidelity_refuses_an_unrecorded_setting_and_too_few_runs():
+    with pytest.raises(ValueError, match=r"no PLE reference for 300 x 300 at 50 fps; recorded: 256 x 256 at 30"):
+        fidelity.reference_for(300, 50)
+    with pytest.raises(ValueError, match=r"runs=1: need an int >= 2"):
+        fidelity.random_thrust_counts(GameParams(), 1)
