@@ -29,7 +29,7 @@ from numba import njit
 
 from horde._jit import source_salt
 from horde.maps import KERNEL_MODULES, Board, MapArrays, observe_streams
-from horde.modality import as_specs, maps_name
+from horde.modality import as_specs, maps_name, with_keep
 from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolutions
 from horde.velocity import VELOCITY_MAX
 
@@ -145,7 +145,10 @@ class WaterWorldHordeEnv(ParallelEnv):
     ==============  ==================================================================
     Agents          ``arbiter_0``, then ``learner_0 .. learner_{L-1}`` numbered as
                     ``horde.nres.MapSet`` numbers them: maps in the order given, cells
-                    row-major (588 agents for the default maps (3, 7, 23)). Lookup:
+                    row-major (588 agents for the default maps (3, 7, 23)). An
+                    object-vector map ``O<m>`` brings the learners it keeps
+                    (``object_vector_keep``: by default its centre learner alone,
+                    ``O11[5,5]``, the one the arbiter reads; (m - 1) / 2: all m²). Lookup:
                     ``learner_label("learner_12") == "N7[0,3]"``,
                     ``agent_name("N7[0,3]") == "learner_12"``,
                     ``learner_location("learner_12") == (7, 0, 3)``,
@@ -201,7 +204,8 @@ class WaterWorldHordeEnv(ParallelEnv):
     Gymnasium env's and the fast loop's (docs/contracts.md).
 
     Version history: v0 — first release; ``maps=`` and ``velocity_max=`` added (place
-    maps' agents, observations and rewards unchanged).
+    maps' agents, observations and rewards unchanged); ``object_vector_keep=`` added (an
+    object-vector map's agents are its kept learners: by default one).
     """
 
     metadata = {"name": "waterworld_horde_v0", "render_modes": ["rgb_array", "human"],
@@ -214,7 +218,7 @@ class WaterWorldHordeEnv(ParallelEnv):
                  reward_bad: float = -1.0, reward_win: float = 5.0, noop: bool = False,
                  params: GameParams | None = None, frame_skip: int = 1, *,
                  maps: str | None = None, velocity_max: float = VELOCITY_MAX,
-                 swap_rewards_at: int | None = None) -> None:
+                 swap_rewards_at: int | None = None, object_vector_keep: int = 0) -> None:
         self.params = params = game_params_from(
             params, width=width, height=height, num_creeps=num_creeps, fps=fps,
             reward_good=reward_good, reward_bad=reward_bad, reward_win=reward_win, noop=noop,
@@ -223,7 +227,13 @@ class WaterWorldHordeEnv(ParallelEnv):
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.max_cycles = self._check_max_cycles(max_cycles)
-        self.specs = _check_maps(maps, resolutions, params)
+        if isinstance(object_vector_keep, bool) or not isinstance(
+                object_vector_keep, (int, np.integer)) or object_vector_keep < 0:
+            raise ValueError(f"object_vector_keep={object_vector_keep!r}: must be an int >= 0 "
+                             "(cells around the centre whose learners an object-vector map "
+                             "keeps; 0: the centre learner alone)")
+        self.object_vector_keep = int(object_vector_keep)
+        self.specs = with_keep(_check_maps(maps, resolutions, params), self.object_vector_keep)
         self.maps = maps_name(self.specs)
         self.resolutions = tuple(sp.n for sp in self.specs)
         self.mapset = MapSet(self.specs, params.extent)
@@ -346,13 +356,13 @@ class WaterWorldHordeEnv(ParallelEnv):
 
     def learner_location(self, learner) -> tuple[int, int, int]:
         """``(N, row, col)``: the map's resolution and the target cell whose arrival pays this learner."""
-        m, k = self.mapset.locate(learner)
+        m, k = self.mapset.target(learner)
         cols = self.specs[m].modality.target_grid(self.specs[m].n)[1]
         return self.specs[m].n, k // cols, k % cols
 
     def learner_target(self, learner) -> tuple[str, int]:
         """``(map name, k)``: the learner's map (``"N7v3"``) and its target index k in it."""
-        m, k = self.mapset.locate(learner)
+        m, k = self.mapset.target(learner)
         return self.specs[m].name, k
 
     def map_agents(self, map_) -> list[str]:
@@ -487,7 +497,8 @@ class WaterWorldHordeEnv(ParallelEnv):
             for m in range(len(self.specs)):
                 row, base = kt[m], offsets[m]
                 for j in range(nst[m]):
-                    rewards[names[base + row[j]]] += 1.0
+                    if row[j] >= 0:  # < 0: a target without a learner (horde.maps)
+                        rewards[names[base + row[j]]] += 1.0
 
         terminated = over and not self._continuing
         truncated = self.max_cycles is not None and self._cycles >= self.max_cycles

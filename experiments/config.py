@@ -42,7 +42,7 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop", "frame_skip", "swap_rewards_at")
 AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
-                "object_vector_weight", "priorities", "priority_rate")
+                "object_vector_weight", "priorities", "priority_rate", "object_vector_keep")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
 
@@ -71,6 +71,8 @@ class RunParameters:
     """When a map's learners learn: ``step`` (every step, default) or ``cell_change`` (only when the body's cell in that map changed)."""
     object_vector_weight: float = 1.0
     """Factor on the scale of object-vector maps (``O11``) in the superposition (1: scaled like place maps); ignored by other maps."""
+    object_vector_keep: int = 0
+    """Learners an object-vector map keeps: those within this many cells of its centre (0: the centre learner alone, which the arbiter reads; (m-1)/2: all m², for ``horde inspect``). Changes no reward, only what checkpoints hold."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
     height: int = 250
@@ -516,6 +518,8 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("learn_on", cfg.learn_on in LEARN_ON, f"must be one of {', '.join(LEARN_ON)}"),
         ("priorities", cfg.priorities in PRIORITIES, f"must be one of {', '.join(PRIORITIES)}"),
         ("priority_rate", 0.0 < cfg.priority_rate <= 1.0, "must be in (0, 1]"),
+        ("object_vector_keep", cfg.object_vector_keep >= 0,
+         "must be an integer >= 0 (0: the centre learner alone)"),
         ("swap_rewards_at", cfg.swap_rewards_at is None or cfg.swap_rewards_at >= 0,
          "must be none (never) or a step index >= 0"),
     ]
@@ -584,8 +588,9 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
     return out
 
 
-def table_bytes(agent: str) -> int:
-    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32.
+def table_bytes(agent: str, object_vector_keep: int = 0) -> int:
+    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32
+    (an object-vector map's learners: those ``object_vector_keep`` keeps).
 
     ``mono-N<n>``: its one table, N⁶ joint states × 4 actions × float32; SB3 agents: none here.
     """
@@ -595,6 +600,6 @@ def table_bytes(agent: str) -> int:
         return mono_resolution(agent) ** 6 * 4 * 4
     if kind != "neorl":
         return 0
-    from horde.modality import parse_maps
+    from horde.modality import parse_maps, with_keep
 
-    return sum(s.table_floats * 4 for s in parse_maps(agent))
+    return sum(s.table_floats * 4 for s in with_keep(parse_maps(agent), object_vector_keep))

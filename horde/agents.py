@@ -28,7 +28,7 @@ from envs.waterworld.rngbox import BoxedRng
 from horde import arbiter, learners
 from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
 from horde.maps import Board, MapArrays
-from horde.modality import MapSpec, maps_name, parse_maps
+from horde.modality import MapSpec, maps_name, parse_maps, with_keep
 from horde.nres import MapSet
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
@@ -105,6 +105,11 @@ class AgentConfig:
     least mean squares of each step's reward on its captures by kind; docs/moving-rewards.md)."""
     priority_rate: float = PRIORITY_RATE
     """LMS rate of ``learned`` priorities, in (0, 1] (unused otherwise)."""
+    object_vector_keep: int = 0
+    """Learners an object-vector map ``O<m>`` keeps: those whose target lies within this many
+    cells of the centre on both axes ((2k + 1)² of them). 0: the centre learner alone, the one
+    the arbiter reads (every decision is the same whatever is kept); (m - 1) / 2 or more: all m²,
+    for ``horde inspect`` of the others. Ignored by other maps."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -148,6 +153,12 @@ class AgentConfig:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "priority_rate",
                            _real("priority_rate", self.priority_rate, 0.0, 1.0, lo_open=True))
+        keep = self.object_vector_keep
+        if isinstance(keep, bool) or not isinstance(keep, (int, np.integer)) or keep < 0:
+            raise ValueError(f"AgentConfig.object_vector_keep={keep!r}: must be an int >= 0 "
+                             "(cells around the centre whose learners an object-vector map "
+                             "keeps; 0: the centre learner alone)")
+        object.__setattr__(self, "object_vector_keep", int(keep))
 
     @property
     def is_brownian(self) -> bool:
@@ -155,8 +166,10 @@ class AgentConfig:
 
     @property
     def maps(self) -> tuple[MapSpec, ...]:
-        """The maps (horde.modality.MapSpec); () for brownian."""
-        return () if self.is_brownian else parse_maps(self.name)
+        """The maps (horde.modality.MapSpec, each keeping ``object_vector_keep``'s learners);
+        () for brownian."""
+        return () if self.is_brownian else with_keep(parse_maps(self.name),
+                                                    self.object_vector_keep)
 
     @property
     def resolutions(self) -> tuple[int, ...]:
@@ -229,7 +242,8 @@ class NeoRLAgent:
     """A horde of Q-learners on NRES maps (any modalities), steered by superposition.
 
     maps: e.g. "N3+N7+N23", "N3+N7v3", (3, 7, 23) or MapSpecs; alpha, gamma, terminate,
-    scale, epsilon, velocity_max, object_vector_weight: see AgentConfig; extent: (W − 2r, H − 2r), the
+    scale, epsilon, velocity_max, object_vector_weight, object_vector_keep: see AgentConfig
+    (the keep applies to every map given, overriding a MapSpec's own); extent: (W − 2r, H − 2r), the
     square the player lives in (``GameParams.extent``; a GameParams or an env is taken
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
     eoi_weights: the initial priorities (w_GOOD, w_BAD), the reward of each creep kind
@@ -250,13 +264,15 @@ class NeoRLAgent:
                  rng: np.random.Generator | None = None, eoi_weights=None,
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
                  learn_on="step", radius=None, object_vector_weight=1.0,
-                 priorities="static", priority_rate=PRIORITY_RATE):
-        self.mapset = MapSet(resolutions, _board_extent(extent))
-        self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
+                 priorities="static", priority_rate=PRIORITY_RATE, object_vector_keep=0):
+        name = MapSet(resolutions, _board_extent(extent)).name
+        self.config = AgentConfig(name=name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
                                   velocity_max=velocity_max, learn_on=learn_on,
                                   object_vector_weight=object_vector_weight,
-                                  priorities=priorities, priority_rate=priority_rate)
+                                  priorities=priorities, priority_rate=priority_rate,
+                                  object_vector_keep=object_vector_keep)
+        self.mapset = MapSet(self.config.maps, _board_extent(extent))
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -300,7 +316,7 @@ class NeoRLAgent:
         self.rng = _check_rng(rng, seed)
         self.steps = 0
         # Scratch buffers shared with the kernels: no allocation per step.
-        self._y = np.zeros(self.arrays.max_targets, dtype=np.float32)
+        self._y = np.zeros(self.arrays.max_learners, dtype=np.float32)
         self._qtot = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
         self._boxed = BoxedRng()  # self.rng, boxed for the per-step kernel (envs.waterworld.rngbox)
         self._st, self._kt, self._nst = self.arrays.stream_buffers()  # at decision time
@@ -371,7 +387,8 @@ class NeoRLAgent:
         return self.specs[self._map_pos(map_)]
 
     def table(self, map_) -> np.ndarray:
-        """float32[S, 4, K] = Q[s, a, k] of a map named "N7" / "N7v3" or 7 (a view)."""
+        """float32[S, 4, K] = Q[s, a, j] of a map named "N7" / "N7v3" or 7 (a view); column j
+        is the learner aimed at target ``spec(map).learners[j]`` (j itself for place maps)."""
         m = self._map_pos(map_)
         return learners.map_table(self.q, self.qoff, m, self.specs[m])
 
@@ -610,7 +627,8 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       eoi_weights=eoi_weights,
                       velocity_max=config.velocity_max, num_eois=num_eois,
                       learn_on=config.learn_on, object_vector_weight=config.object_vector_weight,
-                      priorities=config.priorities, priority_rate=config.priority_rate)
+                      priorities=config.priorities, priority_rate=config.priority_rate,
+                      object_vector_keep=config.object_vector_keep)
 
 
 def initial_priorities(config: AgentConfig, params=None) -> tuple[float, float]:

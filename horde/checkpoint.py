@@ -30,7 +30,10 @@ from horde.learners import table_offsets
 from horde.modality import as_specs
 
 FORMAT = "horde-checkpoint"
-FORMAT_VERSION = 2  # 2: maps by name ("N7v3"), velocity_max in the agent config; 1 read too
+FORMAT_VERSION = 3
+"""3: an object-vector map's table holds the learners ``object_vector_keep`` keeps (files of
+versions 1 and 2 hold all m² and load so); 2: maps by name ("N7v3"), velocity_max in the
+agent config; 1: place maps by resolution. All three are read."""
 _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
 
 
@@ -81,9 +84,11 @@ def metadata(agent) -> dict:
         "eoi_weights": weights,
         "steps": int(agent.steps),
         "rng_state": agent.rng.bit_generator.state,
-        "table_layout": ("flat float32; map m: Q[s, a, k] of shape (states, 4, targets), C order "
-                         "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: (m^2, 4, "
-                         "m^2); O<m>v<V>: (m^2 V^2, 4, m^2))"),
+        "table_layout": ("flat float32; map m: Q[s, a, j] of shape (states, 4, learners), C "
+                         "order (N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: "
+                         "(m^2, 4, w^2), O<m>v<V>: (m^2 V^2, 4, w^2), w = 2 min(keep, (m-1)/2) "
+                         "+ 1 with keep = agent.object_vector_keep: the learners of the w x w "
+                         "targets around the centre, row-major)"),
         "tables_crc32": None,
     }
 
@@ -158,7 +163,13 @@ def load(path):
         raise CheckpointError(f"{path}: checkpoint format version {version!r} not supported "
                               f"(this horde {__version__} reads versions 1..{FORMAT_VERSION})")
     try:
-        config = AgentConfig.from_dict(meta["agent"])
+        fields = dict(meta["agent"])
+        if version < 3 and "object_vector_keep" not in fields:
+            # written when an object-vector map kept all m² learners
+            ov = [sp.n for sp in AgentConfig(name=fields.get("name", "brownian")).maps
+                  if sp.prefix == "O"]
+            fields["object_vector_keep"] = max(ov, default=1) // 2
+        config = AgentConfig.from_dict(fields)
         # version 1 listed place maps by resolution, version 2 lists every map by name
         maps = tuple(sp.key for sp in as_specs(meta["maps"])) if meta["maps"] else ()
         steps = int(meta["steps"])
@@ -200,6 +211,7 @@ def load(path):
                            velocity_max=config.velocity_max, radius=radius,
                            learn_on=config.learn_on,
                            object_vector_weight=config.object_vector_weight,
-                           priorities=config.priorities, priority_rate=config.priority_rate)
+                           priorities=config.priorities, priority_rate=config.priority_rate,
+                           object_vector_keep=config.object_vector_keep)
     agent.steps = steps
     return agent

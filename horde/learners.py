@@ -41,7 +41,8 @@ def table_offsets(maps) -> np.ndarray:
     """int64[M + 1]: where each map's table starts in the flat buffer (in floats).
 
     maps: a name (``"N3+N7v3"``), resolutions (place maps) or MapSpecs; map m's
-    table holds num_states x 4 x num_targets floats (``N⁴ x 4`` for ``N<n>``).
+    table holds num_states x 4 x num_learners floats (``N⁴ x 4`` for ``N<n>``; an
+    object-vector map's learners are the ones its ``MapSpec.keep`` keeps).
     """
     specs = _specs(maps)
     off = np.zeros(len(specs) + 1, dtype=np.int64)
@@ -59,19 +60,20 @@ def allocate_tables(maps) -> np.ndarray:
 
 
 def map_table(q: np.ndarray, qoff: np.ndarray, m: int, spec) -> np.ndarray:
-    """View ``float32[S, 4, K]`` = Q[s, a, k] of map m inside the flat buffer (no copy).
+    """View ``float32[S, 4, K]`` = Q[s, a, j] of map m inside the flat buffer (no copy).
 
-    spec: the map's MapSpec, or its resolution n for a place map ``N<n>`` (S = K = n²).
+    spec: the map's MapSpec (K: its kept learners, column j aimed at target
+    ``spec.learners[j]``), or its resolution n for a place map ``N<n>`` (S = K = n²).
     """
     s_, k = (spec * spec, spec * spec) if isinstance(spec, (int, np.integer)) else (
-        spec.num_states, spec.num_targets)
+        spec.num_states, spec.num_learners)
     view = q[qoff[m] : qoff[m + 1]].reshape(s_, NUM_THRUSTS, k)
     assert np.shares_memory(view, q)
     return view
 
 
 def learner_table(q: np.ndarray, qoff: np.ndarray, m: int, spec, k: int) -> np.ndarray:
-    """View ``float32[S, 4]`` = Q_k[s, a] of the single learner k of map m (strided, no copy)."""
+    """View ``float32[S, 4]`` = Q_k[s, a] of the learner in column k of map m (strided, no copy)."""
     return map_table(q, qoff, m, spec)[:, :, k]
 
 
@@ -98,13 +100,15 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, termina
     """Update all learners of one map from one transition (s_tm1, a_tm1, s_t) into target k_t.
 
     q: float32[...] flat buffer; the map's table ``Q[s, a, k]`` (float32[S, 4, K],
-    K = num_cells targets) starts at ``q[base]``.  s_tm1, s_t: int64 states of the
-    stream before / after the move; k_t: int64 the target the stream is in after it
-    (for a place map ``N<n>``, k_t == s_t: the new cell); a_tm1: int64 thrust.
+    K = num_cells learners, one column each) starts at ``q[base]``.  s_tm1, s_t: int64
+    states of the stream before / after the move; k_t: int64 the column of the learner
+    whose target the stream is in after it (for a place map ``N<n>``, k_t == s_t: the new
+    cell), or negative when that target keeps no learner (an object-vector map keeps
+    some only, horde.object_vector: then every cumulant is 0); a_tm1: int64 thrust.
     alpha, gamma: float32; terminate: bool (Horde-style termination on arrival,
     docs/method.md).  y: float32[>= K] scratch for the targets (no allocation per step).
 
-    For every learner k:  q_t = max_a' Q[s_t, a', k];  c_t = [k == k_t];
+    For every learner (column) k:  q_t = max_a' Q[s_t, a', k];  c_t = [k == k_t];
     y_k = c_t + γ (1 − c_t) q_t  (terminate)  or  c_t + γ q_t  (no termination);
     Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
     """
@@ -135,9 +139,10 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, termina
             m = v
         y[k] = ovf_target(zero, m, gamma, terminate)
     # The one learner whose target was entered: c = 1 (its max recomputed, 4 reads).
-    k = np.uint64(k_t)
-    m = max(max(q[r0 + k], q[r1 + k]), max(q[r2 + k], q[r3 + k]))
-    y[k_t] = ovf_target(np.float32(1.0), m, gamma, terminate)
+    if k_t >= 0:
+        k = np.uint64(k_t)
+        m = max(max(q[r0 + k], q[r1 + k]), max(q[r2 + k], q[r3 + k]))
+        y[k_t] = ovf_target(np.float32(1.0), m, gamma, terminate)
     # Pass 2: Q[s_tm1, a_tm1, k] += α (y_k − Q[s_tm1, a_tm1, k]).
     w = np.uint64(base + (s_tm1 * NUM_THRUSTS + a_tm1) * num_cells)
     for k in range(K):
@@ -155,7 +160,8 @@ def _build_stream_learners(salt):
         q: float32[total] flat tables; mi: int64[M, 7] the compiled map arrays
         (horde.maps); st_tm1, st_t: int64[M, J] each stream's state before / after;
         kt_tm1, kt_t: int64[M, J] the target each stream is in before / after the step;
-        nst: int64[M] streams per map (1 for place maps); a_tm1: int64 thrust; alpha,
+        nst: int64[M] streams per map (1 for place maps) — kt as learner columns, negative
+        for a target without a learner (horde.maps); a_tm1: int64 thrust; alpha,
         gamma: float32; terminate: bool; y: float32[>= max K] scratch. Streams in order,
         each update reading the table as the previous one left it. only_on_change: bool,
         ``learn_on="cell_change"`` (an event-driven learner): a stream whose target cell

@@ -4,10 +4,12 @@ The learners, the arbiter and every door work on maps of any modality through tw
 compiled entry points, written once here:
 
 - :func:`observe_streams` — each map's streams of the step: ``st[m, j]`` the state of
-  stream j and ``kt[m, j]`` the target it is in (the learner whose cumulant is 1 when
-  the stream arrives there); ``nst[m]`` streams (1 for place cells);
+  stream j and ``kt[m, j]`` the target it is in, as the table column of the learner
+  whose cumulant is 1 when the stream arrives there (a negative code, ``-1 - target``,
+  when the map keeps no learner for that target: ``horde.object_vector``); ``nst[m]``
+  streams (1 for place cells);
 - :func:`observe_eois` — for the arbiter, each EoI i's state row ``es[m, i]`` and
-  target column ``ek[m, i]``: it reads ``Q[es, :, ek]`` of map m.
+  table column ``ek[m, i]``: it reads ``Q[es, :, ek]`` of map m.
 
 Both dispatch on the map's kind to its modality's kernels (``horde.place`` for
 ``N<n>``, ``horde.object_vector`` for ``O<m>``: one stream per EoI); a new modality adds its file, its ``register`` call and one branch in
@@ -15,11 +17,12 @@ each of the two dispatchers below, and nothing in the loops that call them.
 
 Compiled map arrays (one row per map, built by :class:`MapArrays`):
 
-``mi: int64[M, 7]``  kind, n (resolution), V (velocity cells per axis), K (targets),
-                     S (states), qoff (where its table starts in the flat buffer),
-                     flush (1: the agent's learners flush subnormals, ``horde.fpmode``)
+``mi: int64[M, 7]``  kind, n (resolution), V (velocity cells per axis), K (learners: the
+                     table's columns), S (states), qoff (where its table starts in the
+                     flat buffer), flush (1: the agent's learners flush subnormals,
+                     ``horde.fpmode``)
 ``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0), object-vector
-                     cells (E_x, E_y, vmax, 0) (``horde.object_vector``)
+                     cells (E_x, E_y, vmax, keep) (``horde.object_vector``)
 
 Streams buffers are ``int64[M, max streams]``; EoI buffers ``int64[M, C]``.
 """
@@ -114,16 +117,22 @@ class MapArrays:
         self.qoff = np.zeros(m + 1, dtype=np.int64)
         for i, s in enumerate(self.specs):
             self.qoff[i + 1] = self.qoff[i] + s.table_floats
-            self.mi[i] = (s.modality.kind, s.n, s.v, s.num_targets, s.num_states, self.qoff[i],
+            self.mi[i] = (s.modality.kind, s.n, s.v, s.num_learners, s.num_states, self.qoff[i],
                           int(s.modality.flush_subnormals))
             self.mf[i] = s.modality.kernel_params(s, board)
         self.num_eois = int(num_eois)
         self.max_streams = max(s.modality.streams(self.num_eois) for s in self.specs)
-        self.max_targets = max(s.num_targets for s in self.specs)
+        self.max_learners = max(s.num_learners for s in self.specs)
+        """The most columns of any map's table (the learners' scratch row)."""
         self.reads_eois = any(s.modality.reads_eois for s in self.specs)
         """Whether a map's streams read the EoIs after the step (then the doors pass them)."""
         self.flush_subnormals = any(s.modality.flush_subnormals for s in self.specs)
         """Whether the learners update with subnormals flushed to zero (``horde.fpmode``)."""
+
+    @property
+    def max_targets(self) -> int:
+        """:attr:`max_learners` (its former name): the most columns of any map's table."""
+        return self.max_learners
 
     @property
     def total_floats(self) -> int:

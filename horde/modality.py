@@ -6,12 +6,14 @@ parts, and nothing else in horde depends on which modality it is:
 
 - its **state** ``s``, read from the body (and, for some modalities, from each
   element of interest): one or more *streams* of transitions per step;
-- its **targets** ``k`` (one learner each) and, per stream, the target entered
-  (the learner whose cumulant is 1);
+- its **targets** ``k`` and, per stream, the target entered (a learner aimed at k has
+  cumulant 1 there); every target of a place map owns a learner, an object-vector map
+  keeps learners for some of its targets only (``MapSpec.keep``);
 - for the arbiter, per element of interest (EoI) ``i``: the state row and the
   target column it reads, ``Q[s_i, :, k_i]``.
 
-So the table of every map is ``Q[s, a, k]`` (``num_states x 4 x num_targets``),
+So the table of every map is ``Q[s, a, j]`` (``num_states x 4 x num_learners``, one
+column j per kept learner, in target order: ``j == k`` when every target is kept),
 the learning rule (``horde.learners``), the superposition (``horde.arbiter``) and
 the doors take what the modality computes. A modality is one subclass of
 :class:`Modality` in its own file (``horde.place`` for place cells ``N<n>``),
@@ -28,7 +30,7 @@ so the CLI can check names without compiling anything.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 _MAP_RE = re.compile(r"^([A-Za-z]+)(\d*)(?:(v)(\d*))?$")
 
@@ -77,6 +79,17 @@ class Modality:
         """(rows, cols) of the base states' grid (before the velocity suffix)."""
         return n, n
 
+    def learner_targets(self, n: int, keep: int) -> tuple[int, ...]:
+        """The targets that own a learner, ascending (every target: place cells).
+
+        keep: the map's ``MapSpec.keep`` (meaningful for modalities that keep only some).
+        """
+        return tuple(range(self.num_targets(n)))
+
+    def normal_keep(self, n: int, keep: int) -> int:
+        """``keep`` as the map stores it: 0 for modalities that keep every learner."""
+        return 0
+
     def scale_resolution(self, n: int) -> int:
         """The N that scale_N is computed from (``horde.arbiter.Scale``)."""
         return n
@@ -123,13 +136,19 @@ class MapSpec:
     """One map: its modality's prefix, resolution n and velocity cells per axis V (1: none).
 
     ``v_given`` records whether the name carried a suffix, so ``N7v1`` keeps its name
-    (it is ``N7`` in every number: one velocity cell).
+    (it is ``N7`` in every number: one velocity cell). ``keep`` says which learners an
+    object-vector map keeps (``horde.object_vector``: those whose target lies within
+    ``keep`` cells of the centre on both axes; 0, the default: the centre learner alone,
+    the one the arbiter reads; ``(m - 1) / 2`` or more: all m²); it is stored clipped to
+    ``(m - 1) / 2``, and as 0 for maps that keep every learner (place cells). It is not
+    part of the name: ``AgentConfig.object_vector_keep`` sets it for an agent's maps.
     """
 
     prefix: str
     n: int
     v: int = 1
     v_given: bool = False
+    keep: int = 0
 
     def __post_init__(self):
         mod = modalities().get(self.prefix)
@@ -143,6 +162,10 @@ class MapSpec:
             raise ValueError(f"bad map name {self.name!r}: velocity cells per axis must be >= 1")
         if self.v > 1 and not self.v_given:
             object.__setattr__(self, "v_given", True)
+        if isinstance(self.keep, bool) or not isinstance(self.keep, int) or self.keep < 0:
+            raise ValueError(f"MapSpec.keep must be an int >= 0 (cells around the centre whose "
+                             f"learners an object-vector map keeps), got {self.keep!r}")
+        object.__setattr__(self, "keep", mod.normal_keep(self.n, self.keep))
 
     @property
     def modality(self) -> Modality:
@@ -166,9 +189,38 @@ class MapSpec:
         return self.modality.num_base_states(self.n) * self.v * self.v
 
     @property
+    def learners(self) -> tuple[int, ...]:
+        """The targets that own a learner, ascending: column j of the table is target
+        ``learners[j]`` (all targets for place maps, so there j == k)."""
+        return self.modality.learner_targets(self.n, self.keep)
+
+    @property
+    def num_learners(self) -> int:
+        """Columns of its table: the learners it keeps (num_targets unless it keeps fewer)."""
+        return len(self.learners)
+
+    @property
+    def keeps_all(self) -> bool:
+        """Whether every target owns a learner (then column j is target j)."""
+        return self.num_learners == self.num_targets
+
+    def column(self, k: int) -> int | None:
+        """The table column of target k's learner, or None if target k keeps no learner."""
+        if self.keeps_all:
+            return int(k) if 0 <= k < self.num_targets else None
+        try:
+            return self.learners.index(int(k))
+        except ValueError:
+            return None
+
+    def with_keep(self, keep: int) -> "MapSpec":
+        """This map keeping the learners ``keep`` names (see the class docstring)."""
+        return replace(self, keep=keep)
+
+    @property
     def table_floats(self) -> int:
-        """Floats of its table ``Q[s, a, k]``: num_states x 4 x num_targets."""
-        return self.num_states * 4 * self.num_targets
+        """Floats of its table ``Q[s, a, j]``: num_states x 4 x num_learners."""
+        return self.num_states * 4 * self.num_learners
 
     @property
     def is_place(self) -> bool:
@@ -252,7 +304,15 @@ def as_specs(maps) -> tuple[MapSpec, ...]:
             if int(item) < 1:
                 raise ValueError(f"resolution must be an int >= 1, got {item!r}")
             specs.append(MapSpec("N", int(item)))
-    return parse_maps("+".join(s.name for s in specs)) if len(specs) > 1 else tuple(specs)
+    if len(specs) > 1:  # names checked together (a map listed twice), each spec's keep kept
+        checked = parse_maps("+".join(s.name for s in specs))
+        return tuple(c.with_keep(s.keep) for c, s in zip(checked, specs))
+    return tuple(specs)
+
+
+def with_keep(specs, keep: int) -> tuple[MapSpec, ...]:
+    """The maps ``specs`` (anything :func:`as_specs` takes) with every map's ``keep`` set."""
+    return tuple(s.with_keep(keep) for s in as_specs(specs))
 
 
 def maps_name(specs) -> str:

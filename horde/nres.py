@@ -186,9 +186,12 @@ class MapSet:
     maps: a name (``"N3+N7v3+N23"``), resolutions (place maps, e.g. (3, 7, 23)) or
     MapSpecs (horde.modality); extent: (ex, ey) as for PlaceCellMap. Learner ``i``
     (global, ``learner_<i>``) belongs to map ``m`` with
-    ``offsets[m] <= i < offsets[m + 1]``, target ``i - offsets[m]``; its label is
-    ``<map>[row,col]`` (``N7[2,4]``, ``N7v3[2,4]``: a place map's targets are its
-    cells, whatever its velocity suffix).
+    ``offsets[m] <= i < offsets[m + 1]``, in column ``j = i - offsets[m]`` of the map's
+    table, aimed at target ``specs[m].learners[j]`` (``j`` itself for place maps: every
+    cell owns a learner; an object-vector map keeps the ones its ``MapSpec.keep`` names,
+    by default its centre learner alone). Its label is ``<map>[row,col]`` of its target
+    (``N7[2,4]``, ``N7v3[2,4]``: a place map's targets are its cells, whatever its
+    velocity suffix; ``O11[5,5]``).
 
     Arrays: ``ns: int64[M]`` resolutions and ``offsets: int64[M + 1]`` global learner
     offsets. ``maps[m]`` is the PlaceCellMap of a place map's target cells.
@@ -204,7 +207,7 @@ class MapSet:
                           for s in self.specs)
         self.ns = np.array(self.resolutions, dtype=np.int64)
         self.offsets = np.zeros(len(self.specs) + 1, dtype=np.int64)
-        self.offsets[1:] = np.cumsum([s.num_targets for s in self.specs])
+        self.offsets[1:] = np.cumsum([s.num_learners for s in self.specs])
         self._by_name = {s.name: m for m, s in enumerate(self.specs)}
         self._grids = [s.modality.target_grid(s.n) for s in self.specs]
 
@@ -270,9 +273,18 @@ class MapSet:
         return out
 
     # -- learner names --------------------------------------------------------
+    def _label_range(self, m: int) -> str:
+        s, (rows, cols) = self.specs[m], self._grids[m]
+        if s.keeps_all:
+            return f"{s.name}[0..{rows - 1},0..{cols - 1}]"
+        ks = s.learners
+        r0, r1, c0, c1 = ks[0] // cols, ks[-1] // cols, ks[0] % cols, ks[-1] % cols
+        span = (f"{s.name}[{r0},{c0}]" if len(ks) == 1 else
+                f"{s.name}[{r0}..{r1},{c0}..{c1}]")
+        return f"{span} (the learners it keeps, object_vector_keep={s.keep})"
+
     def valid_range(self) -> str:
-        labels = ", ".join(f"{s.name}[0..{r - 1},0..{c - 1}]"
-                           for s, (r, c) in zip(self.specs, self._grids))
+        labels = ", ".join(self._label_range(m) for m in range(len(self.specs)))
         return f"learner_0 .. learner_{self.num_learners - 1}, or a label {labels}"
 
     def _unknown(self, name) -> ValueError:
@@ -308,23 +320,38 @@ class MapSet:
                 if pos is not None:
                     rows, cols = self._grids[pos]
                     if 0 <= row < rows and 0 <= col < cols:
-                        return int(self.offsets[pos]) + row * cols + col
+                        j = self.specs[pos].column(row * cols + col)
+                        if j is None:
+                            s = self.specs[pos]
+                            raise ValueError(
+                                f"learner {learner!r} was not kept: {s.name} keeps "
+                                f"{self._label_range(pos)}; keep more with "
+                                f"object_vector_keep (AgentConfig, --set), e.g. "
+                                f"{max(abs(row - rows // 2), abs(col - cols // 2))} for this "
+                                f"one, {rows // 2} for all {rows * cols}")
+                        return int(self.offsets[pos]) + j
             raise self._unknown(learner)
         raise self._unknown(learner)
 
     def locate(self, learner: LearnerName) -> tuple[int, int]:
-        """(map position m, target k within that map) of a learner, any accepted name."""
+        """(map position m, column j of its table) of a learner, any accepted name."""
         i = self.learner_index(learner)
         m = int(np.searchsorted(self.offsets, i, side="right")) - 1
         return m, i - int(self.offsets[m])
+
+    def target(self, learner: LearnerName) -> tuple[int, int]:
+        """(map position m, target k within that map) of a learner: the cell that pays it
+        (its column j for place maps; ``specs[m].learners[j]`` in general)."""
+        m, j = self.locate(learner)
+        return m, self.specs[m].learners[j]
 
     def learner_name(self, learner: LearnerName) -> str:
         """``"learner_<i>"`` (the stable public id, PettingZoo's descriptor_index form)."""
         return f"learner_{self.learner_index(learner)}"
 
     def learner_label(self, learner: LearnerName) -> str:
-        """``"N7[row,col]"`` (readable)."""
-        m, k = self.locate(learner)
+        """``"N7[row,col]"`` (readable): the map and the learner's target cell."""
+        m, k = self.target(learner)
         cols = self._grids[m][1]
         return f"{self.specs[m].name}[{k // cols},{k % cols}]"
 
@@ -333,4 +360,4 @@ class MapSet:
 
     def learner_labels(self) -> list[str]:
         return [f"{s.name}[{k // c},{k % c}]" for s, (r, c) in zip(self.specs, self._grids)
-                for k in range(r * c)]
+                for k in s.learners]

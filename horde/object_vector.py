@@ -12,25 +12,38 @@ r the creeps' radius: ``col = floor((dx + E) / (2E) * m)`` clipped to
 
 Streams: every EoI is its own stream, C per step. Stream i's state is the cell of
 ``d_i`` (joined with the body's velocity cell for ``O<m>v<V>``, ``horde.velocity``)
-and its target the same cell: learner k's cumulant is ``[cell(d_i') == k]``. So
-all m² learners learn from all C streams, in creep order, with the one rule
-(``horde.learners.update_map``). Which positions the streams see after a step (a
-caught creep where it was caught, before it respawns; nothing across a board
-reset) is the game's business: ``envs.waterworld.core.decide`` tracks it.
+and its target the same cell: the learner aimed at target k has the cumulant
+``[cell(d_i') == k]``. Every kept learner learns from all C streams, in creep order,
+with the one rule (``horde.learners.update_map``). Which positions the streams see
+after a step (a caught creep where it was caught, before it respawns; nothing across
+a board reset) is the game's business: ``envs.waterworld.core.decide`` tracks it.
 
 Arbiter: EoI i reads ``Q[s_i, :, k0]``, the learner of "the object is in my
-capture box". Scale: by m, as place maps by n.
+capture box". Scale: by the receptive field of a cell, as place maps (``area``: the
+board's area over a cell's, ``Modality.receptive_field``).
+
+Kept learners: the arbiter reads the centre learner only, and each learner's update
+reads and writes its own column only, so the other m² - 1 learners are kept only when
+a reader asks for them (``MapSpec.keep`` = ``AgentConfig.object_vector_keep``): the
+learners whose target lies within ``keep`` cells of k0 on both axes, a square of
+``w = 2 keep + 1`` cells (clipped to the grid), their columns row-major in it. With
+``keep = 0`` (the default) the table is ``Q[s, a, 0]``, the centre learner alone, and
+its values and every decision are bit for bit those of the map with all m² learners.
 
 The kernels read map m's row of the compiled map arrays (``horde.maps``): mf holds
-(E_x, E_y, vmax, unused).
+(E_x, E_y, vmax, keep). ``kt[m, i]``, the target stream i entered, is written as the
+*column* of its learner, or ``-1 - cell`` when that cell keeps no learner (so two
+streams' codes are equal exactly when their cells are: ``learn_on="cell_change"``
+compares them).
 """
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from horde.modality import Modality, register
 from horde.nres import centred_bin
-from horde.place import MF_EX, MF_EY, MF_VMAX, MI_N, MI_V
+from horde.place import MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_K, MI_N, MI_V
 from horde.velocity import join
 
 OBJECT_VECTOR = 1
@@ -62,15 +75,26 @@ class ObjectVectorModality(Modality):
         """k0: the centre cell (row = col = (m - 1) / 2), where d = 0."""
         return (n // 2) * n + n // 2
 
+    def normal_keep(self, n: int, keep: int) -> int:
+        """keep clipped to (m - 1) / 2: every value from there on keeps all m² learners."""
+        return min(int(keep), n // 2)
+
+    def learner_targets(self, n: int, keep: int) -> tuple[int, ...]:
+        """The targets within ``keep`` cells of the centre on both axes, row-major."""
+        c, r = n // 2, self.normal_keep(n, keep)
+        return tuple(row * n + col for row in range(c - r, c + r + 1)
+                     for col in range(c - r, c + r + 1))
+
     def half_widths(self, board) -> tuple[float, float]:
         """(E_x, E_y) = (W - r, H - r) in pixels for a :class:`horde.maps.Board`."""
         r = board.radius
         return board.ex + r, board.ey + r
 
     def kernel_params(self, spec, board) -> tuple[float, float, float, float]:
-        """(E_x, E_y, vmax, unused): the displacement grid's half-widths and velocity_max."""
+        """(E_x, E_y, vmax, keep): the displacement grid's half-widths, velocity_max and the
+        kept learners' reach around the centre (``MapSpec.keep``)."""
         e_x, e_y = self.half_widths(board)
-        return e_x, e_y, board.velocity_max, 0.0
+        return e_x, e_y, board.velocity_max, float(spec.keep)
 
 
 register(ObjectVectorModality())
@@ -89,9 +113,25 @@ def displacement_cell(dx, dy, m, e_x, e_y):
 
 
 @njit(cache=True, inline="always")
+def kept_column(row, col, n, keep):
+    """The table column of the learner of cell (row, col), or ``-1 - cell`` if it keeps none.
+
+    The kept learners are the (2 keep + 1)² cells within ``keep`` of the centre, row-major;
+    with ``keep = (n - 1) / 2`` that is every cell, and the column is the cell itself.
+    """
+    w = 2 * keep + 1
+    dr = row - n // 2 + keep
+    dc = col - n // 2 + keep
+    if 0 <= dr < w and 0 <= dc < w:
+        return dr * w + dc
+    return -1 - (row * n + col)
+
+
+@njit(cache=True, inline="always")
 def ov_streams(mi, mf, m, body, eois, st, kt):
-    """Map m's C streams: ``kt[m, i]`` the cell of ``d_i = eois[i] - body``, ``st[m, i]`` its
-    state (joined with the body's velocity cell). Returns C.
+    """Map m's C streams: ``st[m, i]`` the state of ``d_i = eois[i] - body`` (its cell joined
+    with the body's velocity cell), ``kt[m, i]`` the column of the learner of that cell, or
+    ``-1 - cell`` if the map keeps none there (module docstring). Returns C.
 
     body: float64[>= 4] (x, y, vx, vy); eois: float64[C, >= 2] rows (x, y, ...).
     """
@@ -99,19 +139,21 @@ def ov_streams(mi, mf, m, body, eois, st, kt):
     e_x = mf[m, MF_EX]
     e_y = mf[m, MF_EY]
     vmax = mf[m, MF_VMAX]
+    keep = np.int64(mf[m, MF_AUX])
     v = mi[m, MI_V]
     for i in range(eois.shape[0]):
-        c = displacement_cell(eois[i, 0] - body[0], eois[i, 1] - body[1], n, e_x, e_y)
-        st[m, i] = join(c, body[2], body[3], vmax, v)
-        kt[m, i] = c
+        row = displacement_axis(eois[i, 1] - body[1], e_y, n)
+        col = displacement_axis(eois[i, 0] - body[0], e_x, n)
+        st[m, i] = join(row * n + col, body[2], body[3], vmax, v)
+        kt[m, i] = kept_column(row, col, n, keep)
     return eois.shape[0]
 
 
 @njit(cache=True, inline="always")
 def ov_readout(mi, mf, m, eois, st, es, ek):
-    """EoI i reads row ``es[m, i]`` = its own stream's state, column ``ek[m, i]`` = k0."""
-    n = mi[m, MI_N]
-    k0 = (n // 2) * n + n // 2
+    """EoI i reads row ``es[m, i]`` = its own stream's state, column ``ek[m, i]`` = the centre
+    learner's: the middle of the kept square, ``(K - 1) / 2`` (k0 itself when all are kept)."""
+    j0 = (mi[m, MI_K] - 1) // 2
     for i in range(eois.shape[0]):
         es[m, i] = st[m, i]
-        ek[m, i] = k0
+        ek[m, i] = j0

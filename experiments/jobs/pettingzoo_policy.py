@@ -78,11 +78,12 @@ horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde
 
 
 def _learner_arrays(agent, rows):
-    """(base, num_cells, cell): int64[L] each, for learners given as (name, map m, target k)."""
+    """(base, num_cells, column): int64[L] each, for learners given as (name, map m, target k):
+    where the map's table starts, its columns (the learners it keeps) and the learner's column."""
     base = np.array([agent.qoff[m] for _, m, _ in rows], dtype=np.int64)
-    cells = np.array([agent.specs[m].num_targets for _, m, _ in rows], dtype=np.int64)
-    cell = np.array([k for _, _, k in rows], dtype=np.int64)
-    return base, cells, cell
+    cells = np.array([agent.specs[m].num_learners for _, m, _ in rows], dtype=np.int64)
+    column = np.array([agent.specs[m].column(k) for _, m, k in rows], dtype=np.int64)
+    return base, cells, column
 
 
 class HordePolicy:
@@ -115,9 +116,11 @@ class HordePolicy:
 
     def __init__(self, env, config: AgentConfig | str | None = None, seed=None, *, rng=None):
         if config is None:
-            config = AgentConfig(name=env.maps, velocity_max=env.velocity_max)
+            config = AgentConfig(name=env.maps, velocity_max=env.velocity_max,
+                                 object_vector_keep=env.object_vector_keep)
         elif isinstance(config, str):
-            config = AgentConfig(name=config, velocity_max=env.velocity_max)
+            config = AgentConfig(name=config, velocity_max=env.velocity_max,
+                                 object_vector_keep=env.object_vector_keep)
         if not isinstance(config, AgentConfig) or config.is_brownian:
             raise ValueError("HordePolicy needs a neoRL AgentConfig (maps), got "
                              f"{getattr(config, 'name', config)!r}")
@@ -126,6 +129,10 @@ class HordePolicy:
         if any(sp.v > 1 for sp in config.maps) and config.velocity_max != env.velocity_max:
             raise ValueError(f"the policy's velocity_max={config.velocity_max} must be the env's "
                              f"velocity_max={env.velocity_max}: they define the learners' states")
+        if [sp.learners for sp in config.maps] != [sp.learners for sp in env.specs]:
+            raise ValueError(f"the policy's object_vector_keep={config.object_vector_keep} must be "
+                             f"the env's object_vector_keep={env.object_vector_keep}: they decide "
+                             "which learners an object-vector map keeps")
         p = env.params
         if p.noop:
             raise ValueError("the neoRL arbiter uses the four thrusts only: make the env "
@@ -138,7 +145,8 @@ class HordePolicy:
                                 velocity_max=config.velocity_max, num_eois=p.num_creeps,
                                 learn_on=config.learn_on,
                                 object_vector_weight=config.object_vector_weight,
-                                priorities=config.priorities, priority_rate=config.priority_rate)
+                                priorities=config.priorities, priority_rate=config.priority_rate,
+                                object_vector_keep=config.object_vector_keep)
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
@@ -169,6 +177,7 @@ class HordePolicy:
         self._cell_change = config.learn_on == "cell_change"
         self._streams = p.num_creeps
         self._m_base, self._m_num_cells, self._m_cell = _learner_arrays(a, multi)
+        self._m_target = np.array([k for _, _, k in multi], dtype=np.int64)  # what pays each
         # the target a stream's state is in: its base state (s // V², horde.velocity)
         self._m_vv = np.array([a.specs[m].v ** 2 for _, m, _ in multi], dtype=np.int64)
         # act(): each learner answers for one state (a multi-stream learner for its first)
@@ -314,7 +323,7 @@ class HordePolicy:
         if not transitions.any():
             return False
         ms_t = self._stream_states(list(map(self._next_cell, learner_infos)))
-        hit = (ms_t // self._m_vv[:, None]) == self._m_cell[:, None]  # [L, C] cumulants
+        hit = (ms_t // self._m_vv[:, None]) == self._m_target[:, None]  # [L, C] cumulants
         paid = np.fromiter(self._get_multi(rewards), np.float64, len(self._multi))
         if not np.array_equal(hit.sum(axis=1), paid):
             raise ValueError("a multi-stream learner's reward is not the number of its streams "

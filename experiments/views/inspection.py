@@ -203,7 +203,7 @@ def learner_value(agent, learner) -> LearnerView:
     """V_k, greedy thrust and target cell of a learner (``learner_<i>``, ``N7[r,c]`` or int)."""
     agent = _agent(agent)
     ms = agent.mapset
-    m, k = ms.locate(learner)
+    m, k = ms.target(learner)
     spec = agent.specs[m]
     n = spec.n
     q = np.asarray(agent.learner(learner))  # float32[S, 4]
@@ -380,15 +380,23 @@ def map_values(agent, map_, velocity=(0.0, 0.0)) -> np.ndarray:
     """float32[N, N, N, N]: ``V[tr, tc, r, c]`` = value of the learner of cell [tr, tc] at cell [r, c].
 
     For a map with a velocity suffix, at the velocity cell that holds ``velocity`` (pixels/s).
+    A target without a learner (an object-vector map keeps some only: ``object_vector_keep``)
+    has NaN values.
     """
     agent = _agent(agent)
     m, spec = _map_spec(agent, map_)
     n = spec.n
-    t = agent.table(spec.name)  # Q[s, a, k]
+    t = agent.table(spec.name)  # Q[s, a, j]
+    k = spec.num_learners
     if spec.v > 1:
         vr, vc = _velocity_index(agent, spec, velocity)
-        t = t.reshape(n * n, spec.v * spec.v, 4, n * n)[:, vr * spec.v + vc]
-    return t.max(axis=1).T.reshape(n, n, n, n)  # [k, s] -> [tr, tc, r, c]
+        t = t.reshape(n * n, spec.v * spec.v, 4, k)[:, vr * spec.v + vc]
+    v = t.max(axis=1).T  # [j, s]
+    if not spec.keeps_all:
+        full = np.full((n * n, n * n), np.nan, dtype=np.float32)
+        full[list(spec.learners)] = v
+        v = full
+    return v.reshape(n, n, n, n)  # [k, s] -> [tr, tc, r, c]
 
 
 def mosaic(values: np.ndarray, gap: int = 1) -> np.ndarray:

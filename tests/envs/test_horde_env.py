@@ -489,12 +489,19 @@ def test_object_vector_maps_pass_the_api_tests_and_pay_their_streams():
         warnings.simplefilter("always")
         api_test(aec, num_cycles=10)
     assert {str(w.message) for w in caught} - EXPECTED_API_WARNINGS == set()
-    # each O learner is paid the number of streams that entered its cell, after the step
-    env = WaterWorldHordeEnv(maps="O5", num_creeps=4)
+    # each O learner is paid the number of streams that entered its cell, after the step;
+    # the env has the learners the map keeps: all 25 (object_vector_keep=2), or the centre one
+    env = WaterWorldHordeEnv(maps="O5", num_creeps=4, object_vector_keep=2)
+    centre = WaterWorldHordeEnv(maps="O5", num_creeps=4)
+    assert centre.possible_agents == [ARBITER, "learner_0"] and len(env.possible_agents) == 26
+    assert centre.learner_label("learner_0") == "O5[2,2]" == env.learner_label("learner_12")
     env.reset(seed=3)
+    centre.reset(seed=3)
     rng = np.random.default_rng(3)
     for _ in range(300):
-        obs, rewards, _, _, infos = env.step(random_actions(env, rng))
+        actions = random_actions(env, rng)
+        obs, rewards, _, _, infos = env.step(actions)
+        c_obs, c_rewards, _, _, c_infos = centre.step({ARBITER: actions[ARBITER]})
         body, seen = infos[ARBITER]["player_before_reset"], infos[ARBITER]["eois_before_reset"]
         cells = [min(max(int(np.floor((x - body[0] + 238) / 476 * 5)), 0), 4) +
                  5 * min(max(int(np.floor((y - body[1] + 238) / 476 * 5)), 0), 4)
@@ -504,6 +511,10 @@ def test_object_vector_maps_pass_the_api_tests_and_pay_their_streams():
         paid = np.array([rewards[a] for a in env.map_agents("O5")])
         expect = np.bincount(cells, minlength=25) if infos[ARBITER]["transition"] else 0 * paid
         assert paid.tolist() == list(map(float, expect))
+        assert c_rewards["learner_0"] == rewards[name] and c_rewards[ARBITER] == rewards[ARBITER]
+        assert c_obs["learner_0"].tolist() == obs[name].tolist()
+    with pytest.raises(ValueError, match="object_vector_keep=-1"):
+        WaterWorldHordeEnv(maps="O5", object_vector_keep=-1)
 
 
 def test_maps_and_resolutions_are_checked():

@@ -11,7 +11,8 @@ from horde.learners import allocate_tables, learn_learners, table_offsets, updat
 
 
 def through_the_dicts(config, steps, seed, **env_kwargs):
-    env = WaterWorldHordeEnv(maps=config.name, velocity_max=config.velocity_max, **env_kwargs)
+    env = WaterWorldHordeEnv(maps=config.name, velocity_max=config.velocity_max,
+                             object_vector_keep=config.object_vector_keep, **env_kwargs)
     policy = HordePolicy(env, config, seed=seed)
     return play(env, policy, steps, seed=seed), policy
 
@@ -35,6 +36,8 @@ def test_reward_trace_equals_the_fast_loop_5000_steps_588_agents():
     (AgentConfig(name="O11"), 8, 2),  # object-vector cells: C streams per learner
     (AgentConfig(name="N3+N7+N23+O11"), 1, 5),  # one stream: many resets and dead boards
     (AgentConfig(name="N7v3+O11v5", scale="n"), 3, 5),
+    (AgentConfig(name="N3+O7", object_vector_keep=3), 8, 6),  # every O learner an agent
+    (AgentConfig(name="O7v2+N5", object_vector_keep=1), 2, 7),  # 9 of the 49 kept
 ])
 def test_reward_trace_equals_the_fast_loop_across_options(config, creeps, seed):
     trace, policy = through_the_dicts(config, 3000, seed=seed, num_creeps=creeps)
@@ -71,6 +74,13 @@ def test_cumulant_update_is_horde_update_map_bit_for_bit(terminate):
         c = (cell == per_s_t).astype(np.float32)  # the env's place-cell rewards
         learn_learners(q, base, cells, cell, per_s_tm1, a, per_s_t, c, alpha, gamma, terminate)
     assert np.array_equal(q.view(np.uint32), q_ref.view(np.uint32))
+
+
+def test_policy_and_env_must_keep_the_same_learners():
+    env = WaterWorldHordeEnv(maps="O7", object_vector_keep=1)
+    with pytest.raises(ValueError, match="object_vector_keep=0 must be the env's object_vector_keep=1"):
+        HordePolicy(env, AgentConfig("O7"), seed=0)
+    assert HordePolicy(env, seed=0).agent.num_learners == 9  # by default the env's
 
 
 def test_policy_answers_every_agent_and_learns_from_the_reward_dict():

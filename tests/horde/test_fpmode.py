@@ -8,6 +8,7 @@ from horde.agents import AgentConfig
 from horde.fpmode import FTZ_DAZ, SUPPORTED, flush_begin_if, flush_end, read_mode
 from horde.learners import learn_learners, learn_streams
 from horde.maps import MI_FLUSH, Board, MapArrays
+from horde.modality import with_keep
 
 TINY = np.finfo(np.float32).tiny
 
@@ -64,7 +65,7 @@ def test_learn_streams_flushes_for_an_agent_with_an_object_vector_map():
     # flushed to 0 for one with an O map (its place map included: the mode is per agent).
     gamma, alpha = np.float32(0.5), np.float32(1.0)
     for maps, flushed in (("N3", False), ("N3+O3", True)):
-        arrays = MapArrays(maps, Board(), num_eois=1)
+        arrays = MapArrays(with_keep(maps, 1), Board(), num_eois=1)  # O3: all 9 learners
         q = _tiny_tables(arrays)
         st_tm1, kt_tm1, nst = arrays.stream_buffers()
         st_t, kt_t, _ = arrays.stream_buffers()
@@ -82,7 +83,7 @@ def test_learn_streams_flushes_for_an_agent_with_an_object_vector_map():
 
 
 def test_learn_learners_flushes_on_request_as_learn_streams_does():
-    arrays = MapArrays("O3", Board(), num_eois=1)
+    arrays = MapArrays(with_keep("O3", 1), Board(), num_eois=1)  # all 9 learners
     gamma, alpha = np.float32(0.5), np.float32(1.0)
     k = np.arange(9, dtype=np.int64)
     args = (np.zeros(9, dtype=np.int64), np.full(9, 9, dtype=np.int64), k,

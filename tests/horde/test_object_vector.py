@@ -12,7 +12,7 @@ from experiments.jobs.run import run
 from horde.agents import AgentConfig, make_agent
 from horde.checkpoint import load, save
 from horde.maps import Board, MapArrays, board_radius, observe_eois, observe_streams
-from horde.modality import modalities, parse_maps
+from horde.modality import modalities, parse_maps, with_keep
 
 P = GameParams()
 E = P.width - P.radius  # 238: the displacement grid's half-width
@@ -45,7 +45,8 @@ def test_bad_names_are_refused_clearly(bad, match):
 def test_names_tables_and_board():
     assert "O" in modalities() and AgentConfig("n7+O11v5".replace("n", "N")).name == "N7+O11v5"
     o = parse_maps("O11v5")[0]
-    assert (o.num_states, o.num_targets, o.table_floats) == (121 * 25, 121, 121 * 25 * 4 * 121)
+    assert (o.num_states, o.num_targets, o.table_floats) == (121 * 25, 121, 121 * 25 * 4 * 1)
+    assert o.with_keep(5).table_floats == 121 * 25 * 4 * 121  # all learners kept
     assert board_radius(P.extent) == P.radius == Board(P.extent).radius
     for w in (100, 244, 246, 400):  # the rule, and the GameParams' own radius where given
         g = GameParams(width=w, height=w)
@@ -55,7 +56,8 @@ def test_names_tables_and_board():
 
 
 def test_streams_and_readout_are_the_documented_formula():
-    arrays = MapArrays("N3+O7+O5v3", Board(P.extent, velocity_max=100.0), num_eois=40)
+    arrays = MapArrays(with_keep("N3+O7+O5v3", 3), Board(P.extent, velocity_max=100.0),
+                       num_eois=40)  # every learner kept: the column of a cell is the cell
     st, kt, nst = arrays.stream_buffers()
     es, ek = arrays.eoi_buffers()
     rng = np.random.default_rng(0)
@@ -95,7 +97,7 @@ def test_a_caught_creep_is_seen_where_it_was_caught_then_starts_a_new_stream():
     env = _env_with(_board([(105.0, 100.0), (200.0, 40.0), (30.0, 200.0)], [1.0, -1.0, 1.0]))
     before = env.state.creeps[:, :2].copy()
     obs = env.unwrapped._obs.copy()
-    agent = make_agent(AgentConfig("O11"), env, seed=0)
+    agent = make_agent(AgentConfig("O11", object_vector_keep=5), env, seed=0)  # all 121
     a = 2  # right
     nxt, r, _, _, info = env.step(a)
     assert info["captured_good"] == 1 and not info["board_reset"]
@@ -138,7 +140,7 @@ def test_no_transition_crosses_a_board_reset_and_a_dead_board_gives_none():
     assert seen[0].tolist() == before[0].tolist()
     assert seen[1, 1] == before[1, 1] and seen[1, 0] == before[1, 0] + 20.0 / 50  # moved
     assert nxt[:2].tolist() == [125.0, 125.0]  # the new deal: the centre
-    agent = make_agent(AgentConfig("O5"), GameParams(num_creeps=2), seed=0)
+    agent = make_agent(AgentConfig("O5", object_vector_keep=2), GameParams(num_creeps=2), seed=0)
     agent.act(obs)
     agent.learn(obs, 0, nxt, info)
     body = info["player_before_reset"]
@@ -164,14 +166,14 @@ def test_env_step_seen_positions_on_a_dead_board_and_after_catches():
     assert status == DEAD_BOARD and seen[:, :2].tolist() == [[60.0, 50.0], [150.0, 150.0]]
 
 
-def _scalar_reference(name, steps, seed, creeps):
+def _scalar_reference(name, steps, seed, creeps, keep):
     """An O<m>v<V> agent as a plain Python loop of m² scalar learners fed the same streams."""
     (spec,) = parse_maps(name)
     m, vv = spec.n, spec.v
     g = GameParams(num_creeps=creeps)
     env = WaterWorldEnv(params=g)
     obs, _ = env.reset(seed=seed)
-    agent = make_agent(AgentConfig(name, velocity_max=300.0), env, seed)
+    agent = make_agent(AgentConfig(name, velocity_max=300.0, object_vector_keep=keep), env, seed)
     q = np.zeros((m * m * vv * vv, 4, m * m), dtype=np.float32)
     alpha, gamma, one = np.float32(0.1), np.float32(0.9), np.float32(1.0)
     e_x, e_y = g.width - g.radius, g.height - g.radius
@@ -197,13 +199,16 @@ def _scalar_reference(name, steps, seed, creeps):
     return q, agent
 
 
-@pytest.mark.parametrize("name,creeps,seed", [("O3v2", 3, 1), ("O5", 2, 3)])
-def test_o_learners_equal_a_loop_of_scalar_learners_bit_for_bit(name, creeps, seed):
-    q, agent = _scalar_reference(name, 1500, seed, creeps)
-    assert q.any() and q.tobytes() == agent.q.tobytes()
-    fast = run(GameParams(num_creeps=creeps), AgentConfig(name, velocity_max=300.0), 1500, seed,
+@pytest.mark.parametrize("name,creeps,seed,keep", [("O3v2", 3, 1, 1), ("O5", 2, 3, 2),
+                                                   ("O5", 2, 3, 0), ("O5v2", 3, 2, 1)])
+def test_o_learners_equal_a_loop_of_scalar_learners_bit_for_bit(name, creeps, seed, keep):
+    q, agent = _scalar_reference(name, 1500, seed, creeps, keep)
+    kept = list(agent.spec(name).learners)  # all m², the centre one, or a square around it
+    assert q.any() and np.ascontiguousarray(q[:, :, kept]).tobytes() == agent.q.tobytes()
+    fast = run(GameParams(num_creeps=creeps), AgentConfig(name, velocity_max=300.0,
+                                                          object_vector_keep=keep), 1500, seed,
                keep_agent=True)
-    assert fast.agent.q.tobytes() == q.tobytes()
+    assert fast.agent.q.tobytes() == agent.q.tobytes()
 
 
 def test_q_field_reads_each_eoi_at_its_displacement_in_the_centre_column():
@@ -214,11 +219,11 @@ def test_q_field_reads_each_eoi_at_its_displacement_in_the_centre_column():
     for row in range(4):
         for col in range(4):
             bx, by = (col + 0.5) * 226 / 4, (row + 0.5) * 226 / 4
-            ref = sum(w * t[cell(x - bx, y - by, 7), :, 24].astype(np.float64)
-                      for x, y, w in eois)
+            ref = sum(w * t[cell(x - bx, y - by, 7), :, 0].astype(np.float64)
+                      for x, y, w in eois)  # column 0: the centre learner, the one kept
             np.testing.assert_array_equal(f[row, col], ref)
-    assert a.value_map("O7[3,3]").shape == (7, 7) and a.mapset.learner_label(9) == "O7[1,2]"
-    assert a.mapset.learner_label(49) == "N3[0,0]"
+    assert a.value_map("O7[3,3]").shape == (7, 7) and a.mapset.learner_label(0) == "O7[3,3]"
+    assert a.mapset.learner_label(1) == "N3[0,0]"
 
 
 def test_checkpoint_round_trip_keeps_the_radius(tmp_path):
@@ -252,6 +257,9 @@ def test_inspect_draws_an_o_learner_over_the_displacement_grid_and_the_field(tmp
     assert [(b.get_x(), b.get_width()) for b in boxes] == [(-24.0, 48.0)]  # |d| < 2r
     assert len(fig.axes) == 4 + 1  # 2 x 2 velocity panels and the colour bar
     inspection.save_figure(fig, tmp_path / "l.png")
+    v = inspection.map_values(a, "O5v2")  # only the centre learner is kept: other panels NaN
+    assert np.isnan(v).sum() == 24 * 25 and not np.isnan(v[2, 2]).any() and v[2, 2].max() > 0
+    inspection.save_figure(inspection.plot_map(a, "O5v2"), tmp_path / "m.png")
     f = inspection.superposed_field(a, ["100,100,+1", "30,200,-1"])
     assert f.per_map["O5v2"].shape == (5, 5, 4) and f.combined.shape == (5, 5, 4)
     np.testing.assert_array_equal(f.per_map["O5v2"] + a.q_field(f.eois, 5, maps=["N3"]),
@@ -272,3 +280,99 @@ def test_object_vector_weight_scales_only_o_maps_and_zero_is_the_place_agent(tmp
     assert d.config.object_vector_weight == 0.25 and d.scales.tolist() == c.scales.tolist()
     with pytest.raises(ValueError, match="object_vector_weight=-1"):
         AgentConfig("O5", object_vector_weight=-1)
+
+
+# --------------------------------------------------------------------------- kept learners
+# Digests of the code that kept all m² learners (commit 7fc2e4e): run(GameParams(),
+# AgentConfig(name, scale="one"), 4000, 3) -> sha256[:16] of the reward trace and, per map,
+# of its table (object-vector maps: the centre learner's column k0). scale "one" weighs every
+# map 1, so these hold whatever the scales of the maps are.
+KEPT_ALL_DIGESTS = {
+    "O11": ("fd290f26fe9dc2b6", ["1e30b9434c8b5c28"]),
+    "O11v5": ("8fa1dd5d0e28cce0", ["29e2625f52a9f520"]),
+    "N3+N7+N23+O11": ("afe30cd6c348cdbc", ["cd8935916bdc12b7", "5c151ebb1bab719f",
+                                           "02d92c206939102a", "499d393a2d4f8374"]),
+}
+
+
+def _digests(agent, reward):
+    import hashlib
+
+    cols = []
+    for sp in agent.specs:
+        t = agent.table(sp.name)
+        if sp.prefix == "O":
+            t = t[:, :, agent.mapset.locate(f"{sp.name}[{sp.n // 2},{sp.n // 2}]")[1]].copy()
+        cols.append(hashlib.sha256(t.tobytes()).hexdigest()[:16])
+    return hashlib.sha256(reward.tobytes()).hexdigest()[:16], cols
+
+
+@pytest.mark.parametrize("name", sorted(KEPT_ALL_DIGESTS))
+def test_fewer_learners_same_rewards_and_centre_values_bit_for_bit(name):
+    runs = {keep: run(GameParams(), AgentConfig(name, scale="one", object_vector_keep=keep), 4000,
+                      3, keep_agent=True) for keep in (0, 2, 5)}
+    # the centre learner alone (the default), a 5 x 5 square of them, all 121: the same run
+    assert _digests(runs[0].agent, runs[0].reward) == KEPT_ALL_DIGESTS[name]
+    for keep in (2, 5):
+        assert _digests(runs[keep].agent, runs[keep].reward) == KEPT_ALL_DIGESTS[name]
+    (spec,) = [sp for sp in runs[0].agent.specs if sp.prefix == "O"]
+    tables = {keep: r.agent.table(spec.name) for keep, r in runs.items()}
+    assert [t.shape[2] for t in tables.values()] == [1, 25, 121]
+    assert runs[0].agent.num_learners == runs[5].agent.num_learners - 120
+    # every kept learner is the same learner as in the full set: its column, bit for bit
+    for j, k in enumerate(runs[2].agent.spec(spec.name).learners):
+        assert tables[2][:, :, j].tobytes() == tables[5][:, :, k].tobytes()
+    assert tables[0][:, :, 0].tobytes() == tables[5][:, :, 60].tobytes() and tables[0].any()
+    # at the default scale too: the decisions read the centre learner only
+    a, b = (run(GameParams(), AgentConfig(name, object_vector_keep=keep), 4000, 4,
+                keep_agent=True) for keep in (0, 5))
+    assert np.array_equal(a.reward, b.reward)
+    assert a.agent.table(spec.name)[:, :, 0].tobytes() == b.agent.table(spec.name)[:, :, 60].tobytes()
+
+
+def test_kept_learners_names_and_errors():
+    full = parse_maps("O7v2")[0]
+    assert (full.keep, full.num_learners, full.learners) == (0, 1, (24,))
+    sq = full.with_keep(1)
+    assert sq.learners == (16, 17, 18, 23, 24, 25, 30, 31, 32) and sq.column(24) == 4
+    assert sq.column(0) is None and full.with_keep(99).keep == 3  # clipped: all 49
+    assert full.with_keep(3).keeps_all and full.with_keep(3).column(10) == 10
+    assert parse_maps("N7")[0].with_keep(4).keep == 0  # place maps keep every learner
+    assert sq.table_floats == 49 * 4 * 4 * 9
+    a = make_agent(AgentConfig("N3+O7", object_vector_keep=1), P)
+    assert a.num_learners == 9 + 9 and a.mapset.learner_label("learner_13") == "O7[3,3]"
+    assert a.mapset.learner_index("O7[2,4]") == 9 + 2 and a.mapset.target(11) == (1, 18)
+    assert a.learner("O7[3,3]").shape == (49, 4) and a.value_map("O7[2,2]").shape == (7, 7)
+    with pytest.raises(ValueError, match=r"'O7\[0,0\]' was not kept.*object_vector_keep.*e\.g\. 3"):
+        a.mapset.learner_index("O7[0,0]")
+    with pytest.raises(ValueError, match="object_vector_keep=-1"):
+        AgentConfig("O7", object_vector_keep=-1)
+    # the arbiter reads the centre column of whichever square is kept
+    arrays = make_agent(AgentConfig("O7", object_vector_keep=1), P).arrays
+    st, kt, nst = arrays.stream_buffers()
+    es, ek = arrays.eoi_buffers()
+    body = np.array([100.0, 100.0, 0.0, 0.0])
+    eois = np.array([[100.0, 100.0, 1.0], [150.0, 100.0, 1.0], [10.0, 230.0, 1.0]])
+    observe_streams(arrays.mi, arrays.mf, body, eois[:, :2].copy(), st, kt, nst)
+    observe_eois(arrays.mi, arrays.mf, eois, st, es, ek)
+    far = cell(10.0 - 100.0, 230.0 - 100.0, 7)
+    assert kt[0, :3].tolist() == [4, 5, -1 - far] and ek[0, :3].tolist() == [4, 4, 4]
+
+
+def test_an_old_checkpoint_with_all_learners_still_loads(tmp_path):
+    import json
+
+    a = run(GameParams(num_creeps=3), AgentConfig("N3+O5v2", object_vector_keep=2), 3000, 2,
+            keep_agent=True).agent
+    path = save(a, tmp_path / "new.npz")
+    # what format 2 wrote: every m² learner, no object_vector_keep in the agent's config
+    with np.load(path, allow_pickle=False) as z:
+        meta, tables = json.loads(str(z["metadata"])), z["tables"]
+    meta["format_version"] = 2
+    del meta["agent"]["object_vector_keep"]
+    np.savez(tmp_path / "old.npz", tables=tables, metadata=np.array(json.dumps(meta)))
+    b = load(tmp_path / "old.npz")
+    assert b.config.object_vector_keep == 2 and b.table("O5v2").shape == (100, 4, 25)
+    assert b.q.tobytes() == a.q.tobytes() and b.mapset.learner_label(9) == "O5v2[0,0]"
+    c = load(save(make_agent(AgentConfig("O5"), P), tmp_path / "centre.npz"))
+    assert c.config.object_vector_keep == 0 and c.q.size == 25 * 4
