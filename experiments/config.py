@@ -151,6 +151,8 @@ class ExperimentConfig(RunParameters):
     """Time steps per run."""
     seed: int = 0
     """Experiment seed S; run i of agent A uses a seed derived only from (S, A, i)."""
+    object_vector_version: int = 2
+    """What object-vector maps compute, recorded so that results of two versions are never mixed: 2 scales an ``O<m>`` map by its cells' receptive field (the player's square over a cell, as place maps: docs/modalities.md); 1, results written before this field existed, scaled it by m². Only 2 is run."""
 
     def run_config(self, agent: str) -> RunConfig:
         """The configuration of one run of ``agent`` (all shared fields copied)."""
@@ -167,6 +169,11 @@ class ExperimentConfig(RunParameters):
 # Fields that choose which runs exist, not what any run computes: a results
 # directory may be extended along these (more runs, more agents) and resumed.
 EXTENT_FIELDS = ("name", "agents", "runs")
+OBJECT_VECTOR_VERSION = 2
+"""The version of object-vector maps this code runs (``ExperimentConfig.object_vector_version``)."""
+MISSING_MEANS = {"object_vector_version": 1}
+"""Fields whose absence from a manifest means a value other than today's default: the results
+were made before the field existed, with that value."""
 
 PRESETS: dict[str, ExperimentConfig] = {
     # Experiment 1 (docs/method.md): single resolutions against Brownian motion.
@@ -522,6 +529,9 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
          "must be an integer >= 0 (0: the centre learner alone)"),
         ("swap_rewards_at", cfg.swap_rewards_at is None or cfg.swap_rewards_at >= 0,
          "must be none (never) or a step index >= 0"),
+        ("object_vector_version", cfg.object_vector_version == OBJECT_VECTOR_VERSION,
+         f"cannot be run: this horde computes version {OBJECT_VECTOR_VERSION} of object-vector "
+         "maps (1, their scale m², is readable in old results only)"),
     ]
     for key, ok, allowed in checks:
         if not ok:
@@ -568,13 +578,18 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
 
     A field missing on one side reads as its default: results written before the
     field existed (frame_skip, learn_on, velocity_max, ...) were made with the default; a
-    field group (``mono``, ``dqn``, ``ppo``) missing on one side counts as its defaults.
+    field group (``mono``, ``dqn``, ``ppo``) missing on one side counts as its defaults;
+    a field of :data:`MISSING_MEANS` reads as the value given there. The version of the
+    object-vector maps counts only where either side runs an agent with such a map.
     """
     out = []
     defaults = {f.name: f.default for f in fields(ExperimentConfig)
                 if f.default is not dataclasses.MISSING}
+    defaults.update(MISSING_MEANS)
+    with_ov = any(_has_object_vector_map(a) for cfg in (old, new)
+                  for a in cfg.get("agents", ()) or ())
     for k in sorted(set(old) | set(new)):
-        if k in ignore:
+        if k in ignore or (k == "object_vector_version" and not with_ov):
             continue
         a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
         default = dataclasses.asdict(GROUPS[k]()) if k in GROUPS else defaults.get(k, "<missing>")
@@ -586,6 +601,18 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
         if a != b:
             out.append(f"{k}: {a!r} -> {b!r}")
     return out
+
+
+def _has_object_vector_map(agent) -> bool:
+    """Whether an agent name (any string) runs a neoRL agent with an object-vector map."""
+    try:
+        if agent_kind(agent) != "neorl":
+            return False
+        from horde.modality import parse_maps
+
+        return any(s.prefix == "O" for s in parse_maps(agent))
+    except (ValueError, TypeError, AttributeError):
+        return False
 
 
 def table_bytes(agent: str, object_vector_keep: int = 0) -> int:

@@ -291,10 +291,11 @@ def remove_stale_temps(out: str | Path) -> int:
 
 
 def manifest_config(out: str | Path) -> ExperimentConfig:
-    """The ExperimentConfig recorded in OUT's manifest."""
-    from experiments.config import from_dict
+    """The ExperimentConfig recorded in OUT's manifest (a field it lacks: its default, or the
+    value ``experiments.config.MISSING_MEANS`` names for results written before it existed)."""
+    from experiments.config import MISSING_MEANS, from_dict
 
-    cfg = dict(read_manifest(out)["config"])
+    cfg = dict(MISSING_MEANS, **read_manifest(out)["config"])
     return from_dict({k: v for k, v in cfg.items() if k in ExperimentConfig.__dataclass_fields__})
 
 

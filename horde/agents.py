@@ -90,7 +90,8 @@ class AgentConfig:
     terminate: bool = True
     """Horde-style termination: a learner's episode ends on every step whose move ends in its cell."""
     scale: str = "area"
-    """Weight of a map in Q_tot: ``area`` (N², the paper), ``n`` (N) or ``one`` (1)."""
+    """Weight of a map in Q_tot: ``area`` (its receptive field, the board's area over a cell's:
+    N² for place maps, the paper), ``n`` (its square root: N) or ``one`` (1)."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
     velocity_max: float = VELOCITY_MAX
@@ -301,7 +302,7 @@ class NeoRLAgent:
             if not tables.flags.writeable:
                 raise ValueError("tables must be writeable")
             self.q = tables
-        self.scales = arbiter.map_scales(self.specs, self.config.scale)
+        self.scales = arbiter.map_scales(self.specs, self.config.scale, self.arrays.board)
         for m, sp in enumerate(self.specs):
             if sp.prefix == "O":  # the object-vector maps' weight against the place maps
                 self.scales[m] *= self.config.object_vector_weight

@@ -10,8 +10,9 @@ with w_i the reward of the EoI's kind, (s_N,i, k_N,i) the state row and target
 column that the map's modality names for EoI i (place cells: the body's state
 and the EoI's own cell, ``Q_N[s_N, a, cell_N(EoI_i)]``; object-vector cells: the
 EoI's own displacement state and the centre learner, ``Q_O[s_i, a, k0]``; horde.maps), and
-scale_N = N² ("inversely proportional to the size of the receptive field", the
-paper), N or 1 as options.  The action is argmax_a Q_tot, ties broken uniformly at random with a
+scale_N the map's receptive field, the board's area over a cell's ("inversely
+proportional to the size of the receptive field", the paper: N² for place maps,
+``Modality.receptive_field``), its square root (N) or 1 as options.  The action is argmax_a Q_tot, ties broken uniformly at random with a
 draw from the agent's generator (a draw happens only when there is a tie),
 optional ε-greedy; NOOP is never chosen.  The sums are accumulated in float64
 (maps outer, EoIs inner), reading ``Q[s_i, :, k_i]`` of each map.  EoIs are passed
@@ -20,6 +21,7 @@ creep block ``(x, y, kind)`` has exactly this shape.
 """
 from __future__ import annotations
 
+import math
 from enum import Enum
 
 import numpy as np
@@ -33,8 +35,8 @@ from horde.maps import KERNEL_MODULES, MI_K, MI_QOFF, observe_eois, observe_stre
 class Scale(str, Enum):
     """How a map's contribution is weighted in Q_tot."""
 
-    AREA = "area"  # N², the paper's choice: inverse of the receptive-field area
-    N = "n"  # N
+    AREA = "area"  # board area over cell area (N² for place maps), the paper's choice
+    N = "n"  # its square root (N for place maps)
     ONE = "one"  # 1 (plain sum)
 
     @classmethod
@@ -48,8 +50,10 @@ class Scale(str, Enum):
                 f"scale={value!r} not allowed; choose one of {[s.value for s in cls]}"
             ) from None
 
-    def factor(self, n: int) -> float:
-        return float(n * n) if self is Scale.AREA else float(n) if self is Scale.N else 1.0
+    def factor(self, field: float) -> float:
+        """The scale of a map whose receptive field (board area over cell area) is ``field``:
+        ``field``, its square root, or 1 (for a place map N<n>, field = n²: n², n, 1 exactly)."""
+        return float(field) if self is Scale.AREA else math.sqrt(field) if self is Scale.N else 1.0
 
 
 def as_eois(eois) -> np.ndarray:
@@ -122,12 +126,15 @@ def learn_priorities(w, reward, n_good, n_bad, rate):
     w[1] += step * n_bad
 
 
-def map_scales(maps, scale) -> np.ndarray:
-    """float64[M]: scale_N for each map (maps: a name, resolutions or MapSpecs)."""
+def map_scales(maps, scale, board=None) -> np.ndarray:
+    """float64[M]: scale_N for each map (maps: a name, resolutions or MapSpecs) on ``board``
+    (a :class:`horde.maps.Board`, default the paper's), from its receptive field."""
+    from horde.maps import Board
     from horde.modality import as_specs
 
     s = Scale.parse(scale)
-    return np.array([s.factor(m.modality.scale_resolution(m.n)) for m in as_specs(maps)],
+    board = Board() if board is None else board
+    return np.array([s.factor(m.modality.receptive_field(m.n, board)) for m in as_specs(maps)],
                     dtype=np.float64)
 
 

@@ -30,10 +30,10 @@ from horde.learners import table_offsets
 from horde.modality import as_specs
 
 FORMAT = "horde-checkpoint"
-FORMAT_VERSION = 3
-"""3: an object-vector map's table holds the learners ``object_vector_keep`` keeps (files of
-versions 1 and 2 hold all m² and load so); 2: maps by name ("N7v3"), velocity_max in the
-agent config; 1: place maps by resolution. All three are read."""
+FORMAT_VERSION = 2  # 2: maps by name ("N7v3"), velocity_max in the agent config; 1 read too
+# An agent config without ``object_vector_keep`` (any version) was saved when an object-vector
+# map held all m² learners and was scaled by m²: it loads keeping all of them, its m² scale
+# carried into ``object_vector_weight`` (``_former_scale``).
 _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
 
 
@@ -146,6 +146,28 @@ def _read(path: Path):
     return meta, tables
 
 
+def _former_scale(config: AgentConfig, extent, radius) -> AgentConfig:
+    """The config of a file saved before ``object_vector_keep``, steering as it did then.
+
+    Those files scaled an object-vector map ``O<m>`` by m² (``area``) or m (``n``); today's
+    code scales it by its receptive field, ``(ex m / 2E_x)(ey m / 2E_y)``, or its square root. The
+    ratio, ``4 E_x E_y / (ex ey)`` (its root for ``n``), is the same for every m, so it moves
+    into ``object_vector_weight`` (equal up to the rounding of one product).
+    """
+    if config.scale == "one" or not any(sp.prefix == "O" for sp in config.maps):
+        return config
+    from dataclasses import replace
+
+    from horde.maps import Board
+
+    board = Board(extent, radius=radius)
+    e_x, e_y = board.ex + board.radius, board.ey + board.radius
+    ratio = 4.0 * e_x * e_y / (board.ex * board.ey)
+    if config.scale == "n":
+        ratio = ratio ** 0.5
+    return replace(config, object_vector_weight=config.object_vector_weight * ratio)
+
+
 def load(path):
     """Read a checkpoint written by save(); returns a NeoRLAgent (or BrownianAgent).
 
@@ -164,7 +186,8 @@ def load(path):
                               f"(this horde {__version__} reads versions 1..{FORMAT_VERSION})")
     try:
         fields = dict(meta["agent"])
-        if version < 3 and "object_vector_keep" not in fields:
+        former = "object_vector_keep" not in fields
+        if former:
             # written when an object-vector map kept all m² learners
             ov = [sp.n for sp in AgentConfig(name=fields.get("name", "brownian")).maps
                   if sp.prefix == "O"]
@@ -204,6 +227,8 @@ def load(path):
             raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
         if not tables.flags.writeable:
             tables = tables.copy()
+        if former:
+            config = _former_scale(config, extent, radius)
         agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,

@@ -90,9 +90,13 @@ class Modality:
         """``keep`` as the map stores it: 0 for modalities that keep every learner."""
         return 0
 
-    def scale_resolution(self, n: int) -> int:
-        """The N that scale_N is computed from (``horde.arbiter.Scale``)."""
-        return n
+    def receptive_field(self, n: int, board) -> float:
+        """The board's area over the area of one of the map's cells: its ``area`` scale in
+        the arbiter (``horde.arbiter.map_scales``; the paper's "inversely proportional to the
+        size of the receptive field"). The board is the square the player's capture-box
+        centre lives in, (W - 2r) x (H - 2r), which place cells tile in n x n cells: exactly
+        n², whatever the board. board: a :class:`horde.maps.Board`."""
+        return float(n * n)
 
 
 _REGISTRY: dict[str, Modality] = {}

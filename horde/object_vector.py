@@ -20,7 +20,7 @@ a board reset) is the game's business: ``envs.waterworld.core.decide`` tracks it
 
 Arbiter: EoI i reads ``Q[s_i, :, k0]``, the learner of "the object is in my
 capture box". Scale: by the receptive field of a cell, as place maps (``area``: the
-board's area over a cell's, ``Modality.receptive_field``).
+player's square over a cell, :meth:`ObjectVectorModality.receptive_field`).
 
 Kept learners: the arbiter reads the centre learner only, and each learner's update
 reads and writes its own column only, so the other m² - 1 learners are kept only when
@@ -84,6 +84,14 @@ class ObjectVectorModality(Modality):
         c, r = n // 2, self.normal_keep(n, keep)
         return tuple(row * n + col for row in range(c - r, c + r + 1)
                      for col in range(c - r, c + r + 1))
+
+    def receptive_field(self, n: int, board) -> float:
+        """The player's square over one displacement cell: ``(ex m / 2E_x) (ey m / 2E_y)``
+        with (ex, ey) = (W - 2r, H - 2r) and a cell 2E/m wide (E = W - r): about (m / 2.1)²
+        on the paper's board (27.3 for O11, an N5.2's cell), not m² (its cells are more than
+        twice as wide as a place map's of the same m)."""
+        e_x, e_y = self.half_widths(board)
+        return (board.ex * n / (2.0 * e_x)) * (board.ey * n / (2.0 * e_y))
 
     def half_widths(self, board) -> tuple[float, float]:
         """(E_x, E_y) = (W - r, H - r) in pixels for a :class:`horde.maps.Board`."""

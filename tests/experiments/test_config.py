@@ -1,5 +1,6 @@
 """Config dataclasses: presets, --set parsing against declared types, TOML, validation."""
 import dataclasses
+import json
 
 import pytest
 
@@ -126,3 +127,20 @@ def test_defaults_match_the_game_and_agent():
     ac = agents.AgentConfig(name="N7")
     for k in C.AGENT_FIELDS:
         assert getattr(ac, k) == getattr(rc, k), k
+
+
+def test_object_vector_version_keeps_old_object_vector_results_apart(tmp_path):
+    from experiments import store
+
+    new = C.build_config("modalities").to_dict()
+    assert new["object_vector_version"] == C.OBJECT_VECTOR_VERSION == 2
+    old = {k: v for k, v in new.items() if k != "object_vector_version"}  # written before it
+    assert C.diff_configs(old, new) == ["object_vector_version: 1 -> 2"]  # O agents: refused
+    place = dict(old, agents=["N7", "N3+N7+N23"])
+    assert C.diff_configs(place, dict(new, agents=["N7"])) == []  # place maps: the same runs
+    with pytest.raises(ValueError, match="object_vector_version=1 cannot be run"):
+        C.build_config("modalities", set_items=["object_vector_version=1"])
+    (tmp_path / "manifest.json").write_text(json.dumps({"config": old}))
+    assert store.manifest_config(tmp_path).object_vector_version == 1
+    with pytest.raises(ValueError, match="object_vector_version: 1 -> 2"):
+        store.prepare_dir(tmp_path, C.build_config("modalities"))

@@ -274,8 +274,9 @@ def test_object_vector_weight_scales_only_o_maps_and_zero_is_the_place_agent(tmp
     assert a.agent.q.tobytes() == b.agent.table("N7v3").tobytes() and b.agent.table("O5").any()
     c = run(GameParams(), AgentConfig("N7v3+O5", object_vector_weight=0.25), 8000, 6,
             keep_agent=True).agent
-    assert c.scales.tolist() == [49.0, 25.0 * 0.25] and not np.array_equal(c.q[:a.agent.q.size],
-                                                                            a.agent.q)
+    o5 = (226 * 5 / 476) ** 2  # the player's square over an O5 cell (476/5 px wide)
+    assert c.scales.tolist() == [49.0, o5 * 0.25] and not np.array_equal(c.q[:a.agent.q.size],
+                                                                          a.agent.q)
     d = load(save(c, tmp_path / "w.npz"))
     assert d.config.object_vector_weight == 0.25 and d.scales.tolist() == c.scales.tolist()
     with pytest.raises(ValueError, match="object_vector_weight=-1"):
@@ -364,15 +365,34 @@ def test_an_old_checkpoint_with_all_learners_still_loads(tmp_path):
 
     a = run(GameParams(num_creeps=3), AgentConfig("N3+O5v2", object_vector_keep=2), 3000, 2,
             keep_agent=True).agent
+    assert a.extent == (226.0, 226.0) and a.radius == 12.0
     path = save(a, tmp_path / "new.npz")
-    # what format 2 wrote: every m² learner, no object_vector_keep in the agent's config
+    # what the code before object_vector_keep wrote: every m² learner, no such field
     with np.load(path, allow_pickle=False) as z:
         meta, tables = json.loads(str(z["metadata"])), z["tables"]
-    meta["format_version"] = 2
     del meta["agent"]["object_vector_keep"]
     np.savez(tmp_path / "old.npz", tables=tables, metadata=np.array(json.dumps(meta)))
     b = load(tmp_path / "old.npz")
     assert b.config.object_vector_keep == 2 and b.table("O5v2").shape == (100, 4, 25)
+    # it steers as it did: that code scaled O5 by 25 (m²), carried into the weight
+    assert b.scales[0] == 9.0 and b.scales[1] == pytest.approx(25.0, rel=1e-15)
+    assert b.config.object_vector_weight == pytest.approx((2 * 238 / 226) ** 2, rel=1e-15)
     assert b.q.tobytes() == a.q.tobytes() and b.mapset.learner_label(9) == "O5v2[0,0]"
     c = load(save(make_agent(AgentConfig("O5"), P), tmp_path / "centre.npz"))
     assert c.config.object_vector_keep == 0 and c.q.size == 25 * 4
+
+
+def test_every_map_is_scaled_by_its_receptive_field():
+    # board area over cell area: N<n> n² exactly (so place maps steer as ever); an O<m> cell
+    # is 2E/m wide (E = W - r = 238 px), so O<m> is ((W - 2r) m / 2E)², about (m / 2.1)²
+    from horde.arbiter import map_scales
+
+    board = Board(P.extent)
+    o11 = (226 * 11 / 476) ** 2
+    assert map_scales("N3+N7+O11+O11v5", "area", board).tolist() == [9.0, 49.0, o11, o11]
+    assert map_scales("N7+O11", "n", board).tolist() == [7.0, math.sqrt(o11)]
+    assert map_scales("N7+O11", "one", board).tolist() == [1.0, 1.0]
+    wide = Board((400 - 38, 300 - 38), radius=19.0)  # 400 x 300: E = (381, 281)
+    assert map_scales("O5", "area", wide)[0] == pytest.approx((362 * 5 / 762) * (262 * 5 / 562))
+    a = make_agent(AgentConfig("N7v3+O11v5"), P)
+    assert a.scales.tolist() == [49.0, o11] and 26 < o11 < 28  # O11 scales like an N5.2
