@@ -245,9 +245,11 @@ def test_recovery_on_synthetic_curves():
     sw = runs.copy()
     sw[:, S:S + 3000] = 0
     est, lo, hi = recovery_ci(sw, runs, S, draws=50)
-    # a hit every 100 steps: 45 of the control's 50 hits lie in [S+3000, S+t+5000) from t = 2,401;
-    # the bootstrap tests window starts every CI_STEP = 10 steps: 2,410
-    assert est == 2401.0 and lo == hi == 2410.0
+    # a hit every 100 steps: 45 of the control's 50 hits lie in [S+3000, S+t+5000) from t = 2,401
+    # (recovery's exact value); the estimate and the bootstrap both test window starts every
+    # CI_STEP = 10 steps: 2,410, so the estimate is never off its own interval's grid
+    assert recovery(sw.mean(axis=0), runs.mean(axis=0), S) == 2401.0
+    assert est == lo == hi == 2410.0
     est, lo, hi = recovery_ci(np.zeros_like(runs), runs, S, draws=20)
     assert est == lo == hi == math.inf
 

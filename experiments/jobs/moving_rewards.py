@@ -68,10 +68,13 @@ def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int 
     """(recovery, low, high): recovery of the run-averaged curves and its paired bootstrap 95% CI.
 
     swapped, control: reward[R, T] of the same R runs (run i of both has the same seed),
-    resampled together (pairs kept). The estimate is exact to the step; the bootstrap
-    draws test windows starting every ``CI_STEP`` steps (so a bound is the first such start
-    at or after the exact value: the CI is at 10-step resolution, which keeps a report of
-    a full experiment to seconds). ``inf`` bounds mean "never" in that share of draws.
+    resampled together (pairs kept). The estimate and every bootstrap draw test the same
+    windows, starting every ``CI_STEP`` steps after the swap (so recovery is given at 10-step
+    resolution: the first such start at or after :func:`recovery`'s exact value, which keeps
+    a report of a full experiment to seconds): the estimate is the draw that takes every run
+    once. ``inf`` means "never" (in that share of draws, for a bound). A first crossing is
+    not a smooth statistic, so the estimate may still lie outside its percentile interval
+    when resamples cross much earlier or later than the sample itself.
     """
     from experiments.analysis.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
 
@@ -82,28 +85,31 @@ def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int 
     if s.shape != c.shape or s.ndim != 2:
         raise ValueError(f"swapped and control must be reward[runs, steps] of one shape, got {s.shape}, {c.shape}")
     r = s.shape[0]
-    est = recovery(s.mean(axis=0, dtype=np.float64), c.mean(axis=0, dtype=np.float64), swap, window, fraction)
-    if r < 2:
-        return est, math.nan, math.nan
     k = CI_STEP
     wb = -(-window // k)  # the window in blocks (rounded up)
     nb = (s.shape[1] - swap) // k
-    bs = s[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
-    bc = c[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
     n = nb - wb + 1  # window starts that fit
     if n <= 0:
-        return est, NEVER, NEVER
+        return NEVER, (math.nan if r < 2 else NEVER), (math.nan if r < 2 else NEVER)
+    bs = s[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
+    bc = c[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
     # per run, the sum over each window: a draw's window sums are their weighted mean
     cs = np.concatenate([np.zeros((r, 1)), np.cumsum(bs, axis=1)], axis=1)
     cc = np.concatenate([np.zeros((r, 1)), np.cumsum(bc, axis=1)], axis=1)
     ws = cs[:, wb:wb + n] - cs[:, :n]
     wc = fraction * (cc[:, wb:wb + n] - cc[:, :n])
+
+    def first(wts):
+        hit = np.flatnonzero(wts @ ws >= wts @ wc)
+        return float(hit[0] * k) if hit.size else NEVER
+
+    est = first(np.ones(r))
+    if r < 2:
+        return est, math.nan, math.nan
     rng = np.random.Generator(np.random.PCG64(seed))
     vals = np.empty(draws)
     for d in range(draws):
-        wts = np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float64)
-        hit = np.flatnonzero(wts @ ws >= wts @ wc)
-        vals[d] = hit[0] * k if hit.size else NEVER
+        vals[d] = first(np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float64))
     lo, hi = np.quantile(vals, [0.025, 0.975], method="inverted_cdf")
     return est, float(lo), float(hi)
 
