@@ -36,6 +36,27 @@ _COLOURS = {"brownian": "black", "N3": "tab:blue", "N7": "tab:orange", "N23": "t
             "N7v3+O11v5": "tab:gray", "N7v3+N10v3+O11v5": "black"}
 
 
+_SPARE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+                  "tab:pink", "tab:gray", "tab:olive", "tab:cyan", "black", "gold", "navy",
+                  "lime", "magenta", "teal", "maroon", "darkkhaki", "slateblue", "coral")
+
+
+def figure_colours(names) -> dict[str, str]:
+    """One colour per curve of one figure, no two alike: each agent's stable colour
+    (``_COLOURS``) unless an earlier agent of the figure has it, then the first unused spare."""
+    used: dict[str, str] = {}
+    taken: set[str] = set()
+    for name in names:
+        c = _COLOURS.get(name)
+        if c is None or c in taken:
+            c = next((s for s in _SPARE_COLOURS if s not in taken), None)
+            if c is None:  # more curves than colours: cycle, never reuse within the first 20
+                c = _SPARE_COLOURS[len(used) % len(_SPARE_COLOURS)]
+        used[name] = c
+        taken.add(c)
+    return used
+
+
 def _pyplot():
     import matplotlib
 
@@ -90,52 +111,102 @@ def per_step_curve(reward: np.ndarray, window: int) -> tuple[np.ndarray, np.ndar
     return t[idx], smooth[idx]
 
 
+def per_step_band(reward: np.ndarray, window: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high): the 95% t-interval over runs of the runs' own moving averages at steps t.
+
+    The curve of :func:`per_step_curve` is the mean of those per-run averages; NaN bands for
+    a single run.
+    """
+    r = reward.shape[0]
+    window = max(1, min(window, reward.shape[1]))
+    c = np.zeros((r, reward.shape[1] + 1), dtype=np.int32)
+    np.cumsum(reward, axis=1, dtype=np.int32, out=c[:, 1:])
+    t = np.asarray(t, dtype=np.int64)
+    per_run = (c[:, t] - c[:, t - window]) / window  # the window that ends at step t
+    m = per_run.mean(axis=0)
+    if r < 2:
+        return np.full_like(m, np.nan), np.full_like(m, np.nan)
+    h = t975(r - 1) * per_run.std(axis=0, ddof=1) / np.sqrt(r)
+    return m - h, m + h
+
+
 def plot_accumulated(data: dict, out_dir: Path, title: str = "") -> list[Path]:
-    """Experiment 1's figure: accumulated reward vs time steps, mean and 95% band per agent."""
+    """Experiment 1's figure: accumulated reward vs time steps, mean and 95% band per agent;
+    the legend below the axes, off the data."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    colours = figure_colours(data)
     for name, a in data.items():
         t, m, lo, hi = accumulated_curves(a.reward)
-        colour = _COLOURS.get(name)
+        colour = colours[name]
         ax.plot(t, m, label=f"{_label(name)} ({a.runs} runs)", color=colour, lw=1.5)
         ax.fill_between(t, lo, hi, color=colour, alpha=0.2, lw=0)
     ax.axhline(0, color="grey", lw=0.5)
     ax.set_xlabel("time steps")
     ax.set_ylabel("accumulated reward")
     ax.set_title(title or "Accumulated reward (mean over runs, shaded: 95% CI)")
-    ax.legend(loc="upper left", fontsize=8)
+    fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     ax.grid(alpha=0.3)
     return _save(fig, out_dir, "accumulated")
 
 
-def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "") -> list[Path]:
+def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "",
+                  early: int | None = None) -> list[Path]:
     """Experiment 2's figure: reward per time step averaged over runs, with the algebraic sum of the layers."""
-    return _save(per_step_figure(data, window, title), out_dir, "per_step")
+    return _save(per_step_figure(data, window, title, early), out_dir, "per_step")
 
 
-def per_step_figure(data: dict, window: int = DEFAULT_WINDOW, title: str = ""):
+EARLY_STEPS = 30_000
+"""The span of the early panel (the first steps, where "learns faster at first" is read)."""
+EARLY_WINDOW = 1_000
+"""Its moving-average window: a point every step from step 1,000 on."""
+
+
+def per_step_figure(data: dict, window: int = DEFAULT_WINDOW, title: str = "",
+                    early: int | None = None):
     """The Figure of :func:`plot_per_step`; its legend sits below the axes, never on a curve.
 
+    Each curve carries its 95% band over runs (:func:`per_step_band`). ``early``: also a
+    panel of the first ``early`` steps with a moving average of ``EARLY_WINDOW`` steps, so
+    the start of a run (hidden by the main panel's longer window) can be read.
     (Inside the axes any corner is crossed by some agent's curve: N10 rises through
     the upper left around 40-55 k steps of experiment 1.)
     """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    if early:
+        fig, (ax, ax0) = plt.subplots(1, 2, figsize=(11, 4.7), layout="constrained",
+                                      width_ratios=(1.6, 1), sharey=True)
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
     steps = {a.steps for a in data.values()}
     w = min(window, min(steps))
-    for name, a in data.items():
-        t, y = per_step_curve(a.reward, w)
-        ax.plot(t, y, label=f"{_label(name)} ({a.runs} runs)", color=_COLOURS.get(name), lw=1.3)
-    if all(n in data for n in SUM_LAYERS) and len({data[n].steps for n in SUM_LAYERS}) == 1:
-        curves = [per_step_curve(data[n].reward, w) for n in SUM_LAYERS]
-        ax.plot(curves[0][0], sum(c[1] for c in curves), color="grey", ls="--", lw=1.3,
-                label="N3 + N7 + N23 (algebraic sum)")
-    ax.axhline(0, color="grey", lw=0.5)
+    colours = figure_colours(data)
+    panels = [(ax, w, None)]
+    if early:
+        panels.append((ax0, min(EARLY_WINDOW, min(steps)), min(early, min(steps))))
+    for axis, win, upto in panels:
+        for name, a in data.items():
+            reward = a.reward if upto is None else a.reward[:, :upto]
+            t, y = per_step_curve(reward, win)
+            lo, hi = per_step_band(reward, win, t)
+            axis.plot(t, y, label=f"{_label(name)} ({a.runs} runs)" if axis is ax else None,
+                      color=colours[name], lw=1.3)
+            axis.fill_between(t, lo, hi, color=colours[name], alpha=0.18, lw=0)
+        if all(n in data for n in SUM_LAYERS) and len({data[n].steps for n in SUM_LAYERS}) == 1:
+            curves = [per_step_curve(data[n].reward if upto is None else data[n].reward[:, :upto],
+                                     win) for n in SUM_LAYERS]
+            axis.plot(curves[0][0], sum(c[1] for c in curves), color="grey", ls="--", lw=1.3,
+                      label="N3 + N7 + N23 (algebraic sum)" if axis is ax else None)
+        axis.axhline(0, color="grey", lw=0.5)
+        axis.grid(alpha=0.3)
     ax.set_xlabel(f"time steps (each point: moving average over the last {w:,} time steps)")
-    ax.set_ylabel("reward per time step (mean over runs)")
+    ax.set_ylabel("reward per time step (mean over runs, band: 95% CI)")
     ax.set_title(title or "Reward per time step")
+    if early:
+        ax0.set_xlabel(f"time steps (moving average over the last {panels[1][1]:,})")
+        ax0.set_title(f"the first {panels[1][2]:,} steps", fontsize=10)
+        ax0.set_xlim(0, panels[1][2])
     fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
-    ax.grid(alpha=0.3)
     return fig
 
 
@@ -257,7 +328,8 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
            "modalities": "NRES modalities"}
     prefix = exp.get(name, name)
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
-    paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")
+    paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)",
+                           early=EARLY_STEPS if name == "modalities" else None)
     paths += plot_discretization(fig_dir)
     paths.append(write_summary_csv(data, fig_dir))
     return paths

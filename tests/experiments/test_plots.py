@@ -59,3 +59,23 @@ def test_per_step_legend_covers_no_curve():
     assert len(legends) == 1 and len(legends[0].get_texts()) == 6
     assert not legends[0].get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
     plots._pyplot().close(fig)
+
+
+def test_no_two_curves_share_a_colour_and_per_step_curves_have_bands():
+    from experiments.analysis.report import AgentData
+
+    names = ["O7", "N10", "O11v5", "N7v3+N10v3", "N3", "N7v3+O11v5", "N7v3+O11v5 (w 0.2)"]
+    colours = plots.figure_colours(names)
+    assert len(set(colours.values())) == len(names)
+    assert colours["O7"] == plots._COLOURS["O7"]  # the first keeps its stable colour
+    rng = np.random.Generator(np.random.PCG64(2))
+    r = (rng.random((5, 4000)) < 0.05).astype(np.int8)
+    t, y = plots.per_step_curve(r, 500)
+    lo, hi = plots.per_step_band(r, 500, t)
+    assert np.allclose((lo + hi) / 2, y) and np.all(hi > lo)
+    data = {n: AgentData(n, r, "synthetic") for n in names[:3]}
+    fig = plots.per_step_figure(data, window=1000, early=2000)
+    main, first = fig.axes[:2]
+    assert len(main.collections) >= 3 and len(first.collections) >= 3  # the bands
+    assert first.get_xlim() == (0, 2000) and min(first.lines[0].get_xdata()) < 2000
+    plots._pyplot().close(fig)
