@@ -237,11 +237,19 @@ FIGURE_STEM = "moving-rewards"
 MODES = ("static", "oracle", "learned")
 
 
-def _binned(reward: np.ndarray, start: int, stop: int, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin)."""
+def _binned(reward: np.ndarray, start: int, stop: int, width: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin,
+    the half-width of its 95% t-interval over runs)."""
+    from experiments.analysis.stats import t975
+
     stop = start + (stop - start) // width * width
-    curve = reward[:, start:stop].mean(axis=0, dtype=np.float64).reshape(-1, width).mean(axis=1)
-    return np.arange(curve.size) * width + width / 2, curve
+    per_run = reward[:, start:stop].astype(np.float64).reshape(reward.shape[0], -1, width).mean(axis=2)
+    curve = per_run.mean(axis=0)
+    r = per_run.shape[0]
+    half = (t975(r - 1) * per_run.std(axis=0, ddof=1) / np.sqrt(r) if r > 1
+            else np.full_like(curve, np.nan))
+    return np.arange(curve.size) * width + width / 2, curve, half
 
 
 def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: int = 30_000,
@@ -268,24 +276,26 @@ def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: 
                     continue
                 s = sw.swap_rewards_at
                 lo, hi = max(0, s - b), min(sw.steps, s + f)
-                x, y = _binned(sw.reward, lo, hi, w)
+                x, y, e = _binned(sw.reward, lo, hi, w)
                 ax.plot(x + lo - s, y * 1000, color=colours[mode], label=f"{mode}, swapped")
+                ax.fill_between(x + lo - s, (y - e) * 1000, (y + e) * 1000, color=colours[mode],
+                                alpha=0.15, lw=0)
                 if ctl is not None and mode != "oracle":  # oracle's control is static's (same runs)
-                    x, y = _binned(ctl.reward, lo, hi, w)
+                    x, y, e = _binned(ctl.reward, lo, hi, w)
                     ax.plot(x + lo - s, y * 1000, color=colours[mode], ls=":", lw=1.2,
                             label=f"{mode}, control (no swap)")
             ax.axvline(0, color="k", lw=0.8)
             ax.axhline(0, color="grey", lw=0.5)
             name = f"{a} (no priorities: red is its run)" if agent_kind(a) in PRIORITY_FREE else a
-            ax.set_title(name if row == 0 else f"{a}, zoom", fontsize=10)
-            ax.set_xlabel(f"steps from the swap (bins of {w:,})")
+            ax.set_title(name if row == 0 else f"{a}: {b:,} before to {f:,} after", fontsize=10)
+            ax.set_xlabel(f"steps from the swap (one point per {w:,}-step bin)")
             if j == 0:
-                ax.set_ylabel("reward per 1,000 steps")
+                ax.set_ylabel(f"reward per 1,000 steps\n(rate in {w:,}-step bins)")
     h, lab = axes[0, 0].get_legend_handles_labels()
     runs = next(iter(data.values())).runs if data else 0
     fig.legend(h, lab, loc="lower center", ncol=5, fontsize=8, frameon=False)
-    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs each)",
-                 fontsize=11)
+    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs "
+                 "each; bands: 95% CI of the swapped runs' mean)", fontsize=11)
     fig.tight_layout(rect=(0, 0.06, 1, 0.96))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
