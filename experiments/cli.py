@@ -16,6 +16,7 @@ COMMAND_MODULES = [
     "experiments.jobs.reproduce",
     "experiments.views.plots",
     "experiments.analysis.report",
+    "experiments.analysis.compare",
     "experiments.jobs.bench",
     "experiments.views.play",
     "experiments.views.inspection",
