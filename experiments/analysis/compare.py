@@ -34,8 +34,14 @@ MEASURES = {
 
 
 def measure(reward: np.ndarray, name: str) -> np.ndarray:
-    """float64[R]: the measure ``name`` (a key of MEASURES) of each run of reward[R, T]."""
+    """float64[R]: the measure ``name`` (a key of MEASURES, or ``window:START:STOP``: the reward
+    earned in steps [START, STOP)) of each run of reward[R, T]."""
     r = np.asarray(reward)
+    if name.startswith("window:"):
+        start, stop = _window(name)
+        if stop > r.shape[1]:
+            raise ValueError(f"{name}: the runs have {r.shape[1]:,} steps, fewer than {stop:,}")
+        return r[:, start:stop].sum(axis=1, dtype=np.int64).astype(np.float64)
     if name == "total":
         return r.sum(axis=1, dtype=np.int64).astype(np.float64)
     if name in ("first10k", "first30k"):
@@ -47,6 +53,24 @@ def measure(reward: np.ndarray, name: str) -> np.ndarray:
         k = max(1, int(round(0.1 * r.shape[1])))
         return r[:, -k:].mean(axis=1, dtype=np.float64)
     raise ValueError(f"unknown measure {name!r}: choose one of {', '.join(MEASURES)}")
+
+
+def _window(name: str) -> tuple[int, int]:
+    try:
+        _, a, b = name.split(":")
+        start, stop = int(a), int(b)
+    except ValueError:
+        raise ValueError(f"{name!r}: expected window:START:STOP, e.g. window:75000:77000") from None
+    if not 0 <= start < stop:
+        raise ValueError(f"{name!r}: need 0 <= START < STOP")
+    return start, stop
+
+
+def describe(name: str) -> str:
+    if name.startswith("window:"):
+        start, stop = _window(name)
+        return f"reward in steps [{start:,}, {stop:,})"
+    return MEASURES[name]
 
 
 @dataclass
@@ -121,7 +145,7 @@ def _fmt(x: float) -> str:
 def format_result(r: dict[str, Any], ratio_goal: float | None = None) -> str:
     ma, mb, (d, dlo, dhi), (q, qlo, qhi) = r["mean_a"], r["mean_b"], r["difference"], r["ratio"]
     how = "paired bootstrap (same seeds run by run)" if r["paired"] else "unpaired bootstrap"
-    lines = [f"{MEASURES[r['measure']]}:",
+    lines = [f"{describe(r['measure'])}:",
              f"  a = {r['a']}: {_fmt(ma[0])} [{_fmt(ma[1])}, {_fmt(ma[2])}] ({r['runs'][0]} runs)",
              f"  b = {r['b']}: {_fmt(mb[0])} [{_fmt(mb[1])}, {_fmt(mb[2])}] ({r['runs'][1]} runs)",
              f"  a - b = {_fmt(d)} [{_fmt(dlo)}, {_fmt(dhi)}] ({how}): {r['verdict']}",
@@ -151,6 +175,9 @@ def register(subparsers) -> None:
     p.add_argument("--measure", action="append", choices=list(MEASURES), default=None,
                    help="per-run measure (repeatable; default total): " +
                         "; ".join(f"{k}: {v}" for k, v in MEASURES.items()))
+    p.add_argument("--window", action="append", default=[], metavar="START:STOP",
+                   help="also the reward earned in steps [START, STOP) (repeatable), e.g. "
+                        "75000:77000 for the first 2,000 steps after a swap at 75,000")
     p.add_argument("--ratio-goal", type=float, default=None, metavar="G",
                    help="also judge the goal a / b >= G by the ratio's CI (met when its lower end "
                         "is >= G, not met when its upper end is < G, else inconclusive)")
@@ -158,6 +185,10 @@ def register(subparsers) -> None:
 
 
 def _defaults(args):
+    windows = [f"window:{w}" for w in args.window]
+    for w in windows:
+        _window(w)
     if not args.measure:
-        args.measure = ["total"]
+        args.measure = [] if windows else ["total"]
+    args.measure = list(args.measure) + windows
     return args

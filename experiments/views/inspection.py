@@ -159,6 +159,19 @@ def velocity_cell_range(agent, spec, vcell: tuple[int, int]) -> str:
     return f"vx {span(vcell[1])}, vy {span(vcell[0])}"
 
 
+def velocity_axis_range(agent, spec, i: int, axis: str) -> str:
+    """The velocities one row (``axis="vy"``) or column (``"vx"``) of velocity cells holds."""
+    vmax, v = agent.velocity_max, spec.v
+    edges = np.linspace(-vmax, vmax, v + 1)
+    if v == 1:
+        return f"{axis} any"
+    if i == 0:
+        return f"{axis} < {edges[1]:g}"
+    if i == v - 1:
+        return f"{axis} ≥ {edges[i]:g}"
+    return f"{axis} in [{edges[i]:g}, {edges[i + 1]:g})"
+
+
 def _velocity_index(agent, spec, velocity) -> tuple[int, int]:
     """(vrow, vcol) of the velocity cell holding ``velocity`` in map ``spec``."""
     from horde.velocity import velocity_axis
@@ -338,8 +351,8 @@ def _plot_object_vector_learner(agent, view, *, arrows: bool, cmap: str):
     spec = agent.specs[m]
     e_x, e_y, r = displacement_frame(agent, spec)
     v, n = view.velocity, view.n
-    size = 5.2 if v == 1 else min(3.0, 10.0 / v)
-    fig, axes = plt.subplots(v, v, figsize=(size * v + 1.2, size * v + 0.6), dpi=DPI,
+    size = 5.2 if v == 1 else min(3.2, 12.0 / v)
+    fig, axes = plt.subplots(v, v, figsize=(size * v + 1.4, size * v + 0.9), dpi=DPI,
                              squeeze=False, layout="constrained", sharex=True, sharey=True)
     top = float(view.value.max()) if view.value.max() > 0 else 1.0
     w, h = 2.0 * e_x / n, 2.0 * e_y / n
@@ -353,26 +366,41 @@ def _plot_object_vector_learner(agent, view, *, arrows: bool, cmap: str):
             if arrows:
                 greedy = view.greedy if v == 1 else view.greedy[vr, vc]
                 ok = view.decisive if v == 1 else view.decisive[vr, vc]
+                if v > 1:  # a mosaic: arrows only where the value means something
+                    ok = ok & (value >= ARROW_FLOOR * top)
                 _arrows(ax, n, (2.0 * e_x, 2.0 * e_y), greedy, ok, origin=(-e_x, -e_y))
             ax.add_patch(Rectangle((-e_x + tc * w, -e_y + tr * h), w, h, fill=False,
-                                   edgecolor="red", linewidth=2.0 if v == 1 else 1.2))
+                                   edgecolor="red", linewidth=2.0 if v == 1 else 1.4))
             ax.add_patch(Rectangle((-2 * r, -2 * r), 4 * r, 4 * r, fill=False, edgecolor="white",
                                    linestyle="--", linewidth=1.2))
             ax.set_xlim(-e_x, e_x)
             ax.set_ylim(e_y, -e_y)
             ax.set_aspect("equal")
             if v > 1:
-                ax.set_title(velocity_cell_range(agent, spec, (vr, vc)), fontsize=7)
-                ax.tick_params(labelsize=6)
+                ax.tick_params(labelsize=8)
+                if vr == 0:
+                    ax.set_title(velocity_axis_range(agent, spec, vc, "vx"), fontsize=10)
+                if vc == 0:
+                    ax.set_ylabel(velocity_axis_range(agent, spec, vr, "vy"), fontsize=10)
     if v == 1:
         axes[0, 0].set_xlabel("dx = creep x - body x (pixels)")
         axes[0, 0].set_ylabel("dy = creep y - body y (pixels)")
-    fig.colorbar(im, ax=axes, shrink=0.8, label="V(s)")
-    fig.suptitle(f"{view.name} = {view.label}: V(s) = max_a Q(s, a) over d = creep - body\n"
-                 f"arrows: the body's greedy thrust; red: target cell; dashed: capture box "
+    else:
+        fig.supxlabel("dx = creep x - body x (pixels); columns: the body's vx (pixels/s)",
+                      fontsize=10)
+    fig.colorbar(im, ax=axes, shrink=0.6, label="V(s)")
+    floor = (f"; arrows where V ≥ {ARROW_FLOOR:.0%} of the top" if arrows and v > 1 else "")
+    fig.suptitle(f"{view.name} = {view.label}: V(s) = max_a Q(s, a) over d = creep - body"
+                 f"{', one panel per velocity cell of the body (rows: vy)' if v > 1 else ''}\n"
+                 f"arrows: the body's greedy thrust{floor}; red: target cell; dashed: capture box "
                  f"|d| < 2r = {2 * r:g} px\n{agent.name}, {agent.steps:,} steps learnt",
-                 fontsize=9)
+                 fontsize=11 if v > 1 else 9)
     return fig
+
+
+ARROW_FLOOR = 0.05
+"""In a mosaic of velocity panels, arrows are drawn where V is at least this share of the top
+value (far out V is near 0 and the greedy thrust is noise)."""
 
 
 # --------------------------------------------------------------------------- one map

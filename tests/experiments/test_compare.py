@@ -37,6 +37,9 @@ def test_paired_when_the_seeds_agree_and_the_verdict_is_the_difference_ci(tmp_pa
     assert C.goal(2.1, 2.5, 2.0) == "met" and C.goal(1.9, 2.5, 2.0) == "inconclusive"
     assert C.goal(1.2, 1.9, 2.0) == "not met"
     assert C.measure(base, "final").shape == (12,)
+    assert C.measure(more, "window:0:1000").tolist() == more[:, :1000].sum(axis=1).tolist()
+    with pytest.raises(ValueError, match="START < STOP"):
+        C.measure(base, "window:5:5")
     with pytest.raises(ValueError, match="fewer than 30,000"):
         C.measure(base[:, :20_000], "first30k")
 
@@ -48,5 +51,8 @@ def test_cli(tmp_path, capsys):
                  "--measure", "first10k", "--ratio-goal", "1"]) == 0
     out = capsys.readouterr().out
     assert "a - b = 0 [0, 0] (paired bootstrap" in out and "goal a / b >= 1: met" in out
+    assert main(["compare", f"{tmp_path / 'x'}:N3", f"{tmp_path / 'x'}:N3", "--window",
+                 "2000:4000"]) == 0
+    assert "reward in steps [2,000, 4,000)" in capsys.readouterr().out
     assert main(["compare", "nowhere:N3", f"{tmp_path / 'x'}:N3"]) == 2
     assert "not a results directory" in capsys.readouterr().err
