@@ -191,9 +191,12 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Issue 13 (docs/baselines.md): what a user would pick instead, beside the best neoRL agents.
     "baselines": ExperimentConfig(
         name="baselines", agents=("brownian", "mono-N7", "dqn", "ppo", "N10", "N3+N7+N23"), runs=20),
-    # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run.
+    # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run; the
+    # paper's two agents, the best place x velocity agent (chosen on seed 1: docs/modalities.md)
+    # and the monolithic learner.
     "moving-rewards": ExperimentConfig(
-        name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3", "mono-N7"), swap_rewards_at=75_000),
+        name="moving-rewards", agents=("N7", "N3+N7+N23", "N5v3+N7v3+N10v3", "mono-N7"),
+        swap_rewards_at=75_000),
 }
 # Presets that are a grid of experiments (experiments.jobs.moving_rewards runs them as a sweep):
 # every priorities mode, with the swap and without it (the control, same seeds). Learners of

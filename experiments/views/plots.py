@@ -33,7 +33,7 @@ _COLOURS = {"brownian": "black", "N3": "tab:blue", "N7": "tab:orange", "N23": "t
             "N23v3": "tab:olive", "N3+N7v3+N23": "tab:cyan", "N7v3+N10v3": "tab:purple",
             "O7": "tab:blue", "O11": "tab:orange", "O21": "tab:green", "O11v3": "tab:red",
             "O11v5": "tab:purple", "N7+O11": "tab:olive", "N3+N7+N23+O11": "tab:pink",
-            "N7v3+O11v5": "tab:gray", "N7v3+N10v3+O11v5": "black"}
+            "N7v3+O11v5": "tab:gray", "N7v3+N10v3+O11v5": "black", "N5v3+N7v3+N10v3": "navy"}
 
 
 _SPARE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
@@ -133,6 +133,11 @@ def per_step_band(reward: np.ndarray, window: int, t: np.ndarray) -> tuple[np.nd
 def plot_accumulated(data: dict, out_dir: Path, title: str = "") -> list[Path]:
     """Experiment 1's figure: accumulated reward vs time steps, mean and 95% band per agent;
     the legend below the axes, off the data."""
+    return _save(plot_accumulated_figure(data, title), out_dir, "accumulated")
+
+
+def plot_accumulated_figure(data: dict, title: str = ""):
+    """The Figure of :func:`plot_accumulated`."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
     colours = figure_colours(data)
@@ -147,7 +152,7 @@ def plot_accumulated(data: dict, out_dir: Path, title: str = "") -> list[Path]:
     ax.set_title(title or "Accumulated reward (mean over runs, shaded: 95% CI)")
     fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     ax.grid(alpha=0.3)
-    return _save(fig, out_dir, "accumulated")
+    return fig
 
 
 def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "",
@@ -335,6 +340,37 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
     return paths
 
 
+def plot_agents(paths: Iterable[str | Path], agents: Iterable[str], figures: str | Path,
+                window: int = DEFAULT_WINDOW, stem: str = "", title: str = "",
+                early: int | None = EARLY_STEPS) -> list[Path]:
+    """The figures of a chosen set of agents, read from several results directories.
+
+    agents: names as the directories hold them (each in one directory only), drawn in this
+    order; figures: where ``<stem>accumulated``, ``<stem>per_step`` (with the early panel
+    unless ``early`` is None) and ``<stem>summary_per_1000_steps.csv`` go.
+    """
+    from experiments.analysis.report import load_results
+
+    data = load_results(list(paths))
+    names = [a.strip() for a in agents if a.strip()]
+    missing = [a for a in names if a not in data]
+    if missing:
+        raise ValueError(f"--agents: {', '.join(missing)} not in the results given; they hold "
+                         f"{', '.join(data)}")
+    data = {a: data[a] for a in names}
+    out = Path(figures)
+    prefix = f"{title}: " if title else ""
+    paths_out = _save(plot_accumulated_figure(data, f"{prefix}accumulated reward (mean, 95% CI band)"),
+                         out, f"{stem}accumulated")
+    paths_out += _save(per_step_figure(data, window, f"{prefix}reward per time step (mean over runs)",
+                                          early), out, f"{stem}per_step")
+    csv = write_summary_csv(data, out)
+    if stem:
+        csv = csv.rename(out / f"{stem}{csv.name}")
+    paths_out.append(csv)
+    return paths_out
+
+
 def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[Path]:
     from experiments.analysis.report import experiment_dirs
 
@@ -347,7 +383,16 @@ def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[
 def cmd_plot(args: argparse.Namespace) -> int:
     if args.window < 1:
         raise ValueError(f"--window={args.window}: must be >= 1")
-    for p in plot_all(args.out, args.window):
+    if args.agents:
+        if not args.figures:
+            raise ValueError("--agents needs --figures DIR (where the chosen agents' figures go)")
+        written = plot_agents(args.out, args.agents.split(","), args.figures, args.window,
+                              args.stem or "", args.title or "")
+    else:
+        if args.figures or args.stem or args.title:
+            raise ValueError("--figures, --stem and --title go with --agents")
+        written = plot_all(args.out, args.window)
+    for p in written:
         print(p)
     return 0
 
@@ -366,4 +411,11 @@ def register(subparsers) -> None:
     p.add_argument("--window", type=int, default=DEFAULT_WINDOW, metavar="STEPS",
                    help=f"moving-average window of the per-step figure (default {DEFAULT_WINDOW}; "
                         "capped at the run length)")
+    p.add_argument("--agents", default=None, metavar="A,B",
+                   help="draw only these agents, read from all the directories given (each agent "
+                        "in one of them), in this order; needs --figures")
+    p.add_argument("--figures", default=None, metavar="DIR",
+                   help="with --agents: the folder for the figures and the CSV")
+    p.add_argument("--stem", default=None, help="with --agents: a prefix of the file names")
+    p.add_argument("--title", default=None, help="with --agents: the figures' title prefix")
     p.set_defaults(func=cmd_plot)

@@ -79,3 +79,24 @@ def test_no_two_curves_share_a_colour_and_per_step_curves_have_bands():
     assert len(main.collections) >= 3 and len(first.collections) >= 3  # the bands
     assert first.get_xlim() == (0, 2000) and min(first.lines[0].get_xdata()) < 2000
     plots._pyplot().close(fig)
+
+
+def test_plot_a_chosen_set_of_agents_from_several_directories(tmp_path):
+    from experiments.cli import main
+
+    rng = np.random.Generator(np.random.PCG64(3))
+    for d, agents in (("a", ("N3", "N7")), ("b", ("O11",))):
+        store.prepare_dir(tmp_path / d, ExperimentConfig(name="modalities", agents=agents, runs=2,
+                                                         steps=3000))
+        for a in agents:
+            for i in range(2):
+                store.write_run(tmp_path / d, a, i, reward=(rng.random(3000) < 0.02).astype(np.int8),
+                                good=0, bad=0, resets=0, seed=i, seconds=0.0)
+    figs = tmp_path / "figs"
+    assert main(["plot", str(tmp_path / "a"), str(tmp_path / "b"), "--agents", "O11,N7",
+                 "--figures", str(figs), "--stem", "x_", "--window", "500"]) == 0
+    assert sorted(p.name for p in figs.iterdir()) == sorted(
+        ["x_accumulated.png", "x_accumulated.pdf", "x_per_step.png", "x_per_step.pdf",
+         "x_summary_per_1000_steps.csv"])
+    assert "O11_mean" in (figs / "x_summary_per_1000_steps.csv").read_text().splitlines()[0]
+    assert main(["plot", str(tmp_path / "a"), "--agents", "N9", "--figures", str(figs)]) == 2
