@@ -345,19 +345,29 @@ def plot_agents(paths: Iterable[str | Path], agents: Iterable[str], figures: str
                 early: int | None = EARLY_STEPS) -> list[Path]:
     """The figures of a chosen set of agents, read from several results directories.
 
-    agents: names as the directories hold them (each in one directory only), drawn in this
-    order; figures: where ``<stem>accumulated``, ``<stem>per_step`` (with the early panel
-    unless ``early`` is None) and ``<stem>summary_per_1000_steps.csv`` go.
+    agents: names as the directories hold them, drawn in this order, each read from the first
+    directory (in the order given) that holds it; figures: where ``<stem>accumulated``,
+    ``<stem>per_step`` (with the early panel unless ``early`` is None) and
+    ``<stem>summary_per_1000_steps.csv`` go.
     """
-    from experiments.analysis.report import load_results
+    from experiments import store
+    from experiments.analysis.report import AgentData
 
-    data = load_results(list(paths))
+    dirs = []
+    for p in map(Path, paths):
+        if not (p / store.MANIFEST).is_file():
+            raise ValueError(f"{p}: not a results directory (no {store.MANIFEST}); with --agents "
+                             "name results directories (or sweep points) themselves")
+        dirs.append(p)
     names = [a.strip() for a in agents if a.strip()]
-    missing = [a for a in names if a not in data]
-    if missing:
-        raise ValueError(f"--agents: {', '.join(missing)} not in the results given; they hold "
-                         f"{', '.join(data)}")
-    data = {a: data[a] for a in names}
+    data = {}
+    for a in names:
+        d = next((d for d in dirs if a in store.list_agents(d)), None)
+        if d is None:
+            held = sorted({x for d in dirs for x in store.list_agents(d)})
+            raise ValueError(f"--agents: {a} is in none of the directories given; they hold "
+                             f"{', '.join(held)}")
+        data[a] = AgentData(a, store.load_agent(d, a)["reward"], str(d))
     out = Path(figures)
     prefix = f"{title}: " if title else ""
     paths_out = _save(plot_accumulated_figure(data, f"{prefix}accumulated reward (mean, 95% CI band)"),
@@ -412,8 +422,8 @@ def register(subparsers) -> None:
                    help=f"moving-average window of the per-step figure (default {DEFAULT_WINDOW}; "
                         "capped at the run length)")
     p.add_argument("--agents", default=None, metavar="A,B",
-                   help="draw only these agents, read from all the directories given (each agent "
-                        "in one of them), in this order; needs --figures")
+                   help="draw only these agents, in this order, each read from the first of the "
+                        "directories given that holds it; needs --figures")
     p.add_argument("--figures", default=None, metavar="DIR",
                    help="with --agents: the folder for the figures and the CSV")
     p.add_argument("--stem", default=None, help="with --agents: a prefix of the file names")
