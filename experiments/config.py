@@ -93,8 +93,8 @@ class RunParameters:
     """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
     priorities: str = "static"
     """The agent's EoI weights: ``static`` (the rewards at the start, fixed), ``oracle`` (the rewards paid now, told by the game) or ``learned`` (LMS on the reward; docs/moving-rewards.md)."""
-    priority_rate: float = 0.5
-    """LMS rate of learned priorities, in (0, 1] (docs/moving-rewards.md)."""
+    priority_rate: float = 1.0
+    """LMS rate of learned priorities, in (0, 1] (chosen on seed 1: docs/moving-rewards.md)."""
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
     mono: MonoParams = MonoParams()

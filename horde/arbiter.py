@@ -92,8 +92,8 @@ PRIORITIES = ("static", "oracle", "learned")
 ``static`` the rewards of the game at the start, fixed; ``oracle`` the rewards the game pays
 now, told by the env; ``learned`` from 0 by least mean squares on the reward alone."""
 STATIC, ORACLE, LEARNED = range(3)
-PRIORITY_RATE = 0.5
-"""Default LMS rate of learned priorities (why 0.5: docs/moving-rewards.md)."""
+PRIORITY_RATE = 1.0
+"""Default LMS rate of learned priorities, chosen on the selection seed (docs/moving-rewards.md)."""
 
 
 def priorities_code(priorities) -> int:

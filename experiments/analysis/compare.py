@@ -155,10 +155,33 @@ def format_result(r: dict[str, Any], ratio_goal: float | None = None) -> str:
     return "\n".join(lines)
 
 
+def recovery_of(swapped: Side, control: Side, swap: int) -> dict[str, Any]:
+    """Recovery of ``swapped`` against ``control`` after a swap at step ``swap``, with its
+    paired bootstrap CI (``experiments.analysis.recovery``; the two must share their seeds)."""
+    from experiments.analysis.recovery import RECOVERY_FRACTION, RECOVERY_WINDOW, recovery_ci
+
+    if not paired(swapped, control):
+        raise ValueError(f"--recovery compares a run with its own control: {swapped.label} and "
+                         f"{control.label} did not play the same seeds run by run")
+    est, lo, hi = recovery_ci(swapped.reward, control.reward, swap)
+    return {"swap": swap, "recovery": (est, lo, hi), "window": RECOVERY_WINDOW,
+            "fraction": RECOVERY_FRACTION}
+
+
+def _steps(x: float) -> str:
+    return "never" if x == math.inf else "nan" if not math.isfinite(x) else f"{x:,.0f}"
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     a, b = load_side(args.a), load_side(args.b)
     for name in args.measure:
         print(format_result(compare(a, b, name), args.ratio_goal))
+    if args.recovery is not None:
+        r = recovery_of(a, b, args.recovery)
+        est, lo, hi = r["recovery"]
+        print(f"recovery of a against its control b after the swap at {args.recovery:,} (first "
+              f"window of {r['window']:,} steps at >= {r['fraction']:.0%} of b's, starts every 10 "
+              f"steps): {_steps(est)} [{_steps(lo)}, {_steps(hi)}] (paired bootstrap)")
     return 0
 
 
@@ -178,6 +201,10 @@ def register(subparsers) -> None:
     p.add_argument("--window", action="append", default=[], metavar="START:STOP",
                    help="also the reward earned in steps [START, STOP) (repeatable), e.g. "
                         "75000:77000 for the first 2,000 steps after a swap at 75,000")
+    p.add_argument("--recovery", type=int, default=None, metavar="SWAP",
+                   help="a is a swapped run and b its control (same seeds): steps after the swap "
+                        "at step SWAP until a's reward over a 5,000-step window is 90%% of b's, "
+                        "with its paired bootstrap 95%% CI")
     p.add_argument("--ratio-goal", type=float, default=None, metavar="G",
                    help="also judge the goal a / b >= G by the ratio's CI (met when its lower end "
                         "is >= G, not met when its upper end is < G, else inconclusive)")

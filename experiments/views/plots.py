@@ -205,8 +205,12 @@ def per_step_figure(data: dict, window: int = DEFAULT_WINDOW, title: str = "",
         axis.axhline(0, color="grey", lw=0.5)
         axis.grid(alpha=0.3)
     ax.set_xlabel(f"time steps (each point: moving average over the last {w:,} time steps)")
-    ax.set_ylabel("reward per time step (mean over runs, band: 95% CI)")
-    ax.set_title(title or "Reward per time step")
+    ax.set_ylabel("reward per time step\n(mean over runs, band: 95% CI)")
+    if early:
+        fig.suptitle(title or "Reward per time step", fontsize=11)
+        ax.set_title("the whole run", fontsize=10)
+    else:
+        ax.set_title(title or "Reward per time step")
     if early:
         ax0.set_xlabel(f"time steps (moving average over the last {panels[1][1]:,})")
         ax0.set_title(f"the first {panels[1][2]:,} steps", fontsize=10)

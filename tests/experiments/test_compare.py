@@ -56,3 +56,21 @@ def test_cli(tmp_path, capsys):
     assert "reward in steps [2,000, 4,000)" in capsys.readouterr().out
     assert main(["compare", "nowhere:N3", f"{tmp_path / 'x'}:N3"]) == 2
     assert "not a results directory" in capsys.readouterr().err
+
+
+def test_recovery_of_a_swapped_run_against_its_control(tmp_path, capsys):
+    T, S = 20_000, 8_000
+    ctl = np.zeros((4, T), np.int8)
+    ctl[:, ::50] = 1
+    sw = ctl.copy()
+    sw[:, S:S + 2000] = 0  # nothing for 2,000 steps after the swap
+    _write(tmp_path / "s", "N7", sw, range(4))
+    _write(tmp_path / "c", "N7", ctl, range(4))
+    _write(tmp_path / "o", "N7", ctl, range(10, 14))
+    r = C.recovery_of(C.load_side(f"{tmp_path / 's'}:N7"), C.load_side(f"{tmp_path / 'c'}:N7"), S)
+    assert r["recovery"] == (1460.0, 1460.0, 1460.0)  # at most 10 of 100 hits lost: t >= 1,451
+    with pytest.raises(ValueError, match="did not play the same seeds"):
+        C.recovery_of(C.load_side(f"{tmp_path / 's'}:N7"), C.load_side(f"{tmp_path / 'o'}:N7"), S)
+    assert main(["compare", f"{tmp_path / 's'}:N7", f"{tmp_path / 'c'}:N7", "--recovery",
+                 str(S)]) == 0
+    assert "1,460 [1,460, 1,460] (paired bootstrap)" in capsys.readouterr().out
