@@ -353,6 +353,9 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
     fig_dir = Path(figures) if figures else out / "figures"
     prefix = title_of(data)
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
+    from experiments import store
+
+    name = store.read_manifest(out)["config"].get("name")
     paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)",
                            early=EARLY_STEPS if name == "modalities" else None)
     paths += plot_discretization(fig_dir)

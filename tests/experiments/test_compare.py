@@ -6,14 +6,15 @@ from experiments import store
 from experiments.analysis import compare as C
 from experiments.cli import main
 from experiments.config import ExperimentConfig
+from experiments.seeds import run_seed
 
 
-def _write(out, agent, rewards, seeds):
+def _write(out, agent, rewards, experiment_seed=0):
     store.prepare_dir(out, ExperimentConfig(name="t", agents=(agent,), runs=len(rewards),
-                                            steps=rewards.shape[1]))
-    for i, (r, s) in enumerate(zip(rewards, seeds)):
+                                            steps=rewards.shape[1], seed=experiment_seed))
+    for i, r in enumerate(rewards):
         store.write_run(out, agent, i, reward=r.astype(np.int8), good=0, bad=0, resets=0,
-                        seed=int(s), seconds=0.0)
+                        seed=run_seed(experiment_seed, agent, i), seconds=0.0)
 
 
 def test_paired_when_the_seeds_agree_and_the_verdict_is_the_difference_ci(tmp_path):
@@ -21,9 +22,9 @@ def test_paired_when_the_seeds_agree_and_the_verdict_is_the_difference_ci(tmp_pa
     base = (rng.random((12, 40_000)) < 0.01).astype(np.int8)  # runs that differ a lot
     more = base.copy()
     more[:, ::500] = 1  # +80 per run, on top of each run's own level
-    _write(tmp_path / "p0", "N7", base, range(12))
-    _write(tmp_path / "p1", "N7", more, range(12))
-    _write(tmp_path / "other", "N7", more[::-1], range(100, 112))  # other seeds: unpaired
+    _write(tmp_path / "p0", "N7", base)
+    _write(tmp_path / "p1", "N7", more)
+    _write(tmp_path / "other", "N7", more[::-1], 5)  # other seeds: unpaired
     a, b, c = (C.load_side(f"{tmp_path / d}:N7") for d in ("p1", "p0", "other"))
     r = C.compare(a, b)
     assert r["paired"] and r["verdict"] == "a > b"
@@ -46,7 +47,7 @@ def test_paired_when_the_seeds_agree_and_the_verdict_is_the_difference_ci(tmp_pa
 
 def test_cli(tmp_path, capsys):
     rng = np.random.Generator(np.random.PCG64(1))
-    _write(tmp_path / "x", "N3", (rng.random((5, 12_000)) < 0.02).astype(np.int8), range(5))
+    _write(tmp_path / "x", "N3", (rng.random((5, 12_000)) < 0.02).astype(np.int8))
     assert main(["compare", f"{tmp_path / 'x'}:N3", f"{tmp_path / 'x'}:N3", "--measure", "total",
                  "--measure", "first10k", "--ratio-goal", "1"]) == 0
     out = capsys.readouterr().out
@@ -64,9 +65,9 @@ def test_recovery_of_a_swapped_run_against_its_control(tmp_path, capsys):
     ctl[:, ::50] = 1
     sw = ctl.copy()
     sw[:, S:S + 2000] = 0  # nothing for 2,000 steps after the swap
-    _write(tmp_path / "s", "N7", sw, range(4))
-    _write(tmp_path / "c", "N7", ctl, range(4))
-    _write(tmp_path / "o", "N7", ctl, range(10, 14))
+    _write(tmp_path / "s", "N7", sw)
+    _write(tmp_path / "c", "N7", ctl)
+    _write(tmp_path / "o", "N7", ctl, 3)
     r = C.recovery_of(C.load_side(f"{tmp_path / 's'}:N7"), C.load_side(f"{tmp_path / 'c'}:N7"), S)
     assert r["recovery"] == (1460.0, 1460.0, 1460.0)  # at most 10 of 100 hits lost: t >= 1,451
     with pytest.raises(ValueError, match="did not play the same seeds"):

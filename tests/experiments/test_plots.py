@@ -5,6 +5,7 @@ from experiments import store
 from experiments.views import plots
 from experiments.config import ExperimentConfig
 from experiments.seeds import run_seed
+from experiments.seeds import run_seed
 
 
 def test_curves():
@@ -92,7 +93,7 @@ def test_plot_a_chosen_set_of_agents_from_several_directories(tmp_path):
         for a in agents:
             for i in range(2):
                 store.write_run(tmp_path / d, a, i, reward=(rng.random(3000) < 0.02).astype(np.int8),
-                                good=0, bad=0, resets=0, seed=i, seconds=0.0)
+                                good=0, bad=0, resets=0, seed=run_seed(0, a, i), seconds=0.0)
     figs = tmp_path / "figs"
     assert main(["plot", str(tmp_path / "a"), str(tmp_path / "b"), "--agents", "O11,N7",
                  "--figures", str(figs), "--stem", "x_", "--window", "500"]) == 0
