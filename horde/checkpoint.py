@@ -31,6 +31,9 @@ from horde.modality import as_specs
 
 FORMAT = "horde-checkpoint"
 FORMAT_VERSION = 2  # 2: maps by name ("N7v3"), velocity_max in the agent config; 1 read too
+# An agent config without ``object_vector_keep`` (any version) was saved when an object-vector
+# map held all m² learners and was scaled by m²: it loads keeping all of them, its m² scale
+# carried into ``object_vector_weight`` (``_former_scale``).
 _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
 
 
@@ -81,9 +84,11 @@ def metadata(agent) -> dict:
         "eoi_weights": weights,
         "steps": int(agent.steps),
         "rng_state": agent.rng.bit_generator.state,
-        "table_layout": ("flat float32; map m: Q[s, a, k] of shape (states, 4, targets), C order "
-                         "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: (m^2, 4, "
-                         "m^2); O<m>v<V>: (m^2 V^2, 4, m^2))"),
+        "table_layout": ("flat float32; map m: Q[s, a, j] of shape (states, 4, learners), C "
+                         "order (N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: "
+                         "(m^2, 4, w^2), O<m>v<V>: (m^2 V^2, 4, w^2), w = 2 min(keep, (m-1)/2) "
+                         "+ 1 with keep = agent.object_vector_keep: the learners of the w x w "
+                         "targets around the centre, row-major)"),
         "tables_crc32": None,
     }
 
@@ -141,6 +146,28 @@ def _read(path: Path):
     return meta, tables
 
 
+def _former_scale(config: AgentConfig, extent, radius) -> AgentConfig:
+    """The config of a file saved before ``object_vector_keep``, steering as it did then.
+
+    Those files scaled an object-vector map ``O<m>`` by m² (``area``) or m (``n``); today's
+    code scales it by its receptive field, ``(ex m / 2E_x)(ey m / 2E_y)``, or its square root. The
+    ratio, ``4 E_x E_y / (ex ey)`` (its root for ``n``), is the same for every m, so it moves
+    into ``object_vector_weight`` (equal up to the rounding of one product).
+    """
+    if config.scale == "one" or not any(sp.prefix == "O" for sp in config.maps):
+        return config
+    from dataclasses import replace
+
+    from horde.maps import Board
+
+    board = Board(extent, radius=radius)
+    e_x, e_y = board.ex + board.radius, board.ey + board.radius
+    ratio = 4.0 * e_x * e_y / (board.ex * board.ey)
+    if config.scale == "n":
+        ratio = ratio ** 0.5
+    return replace(config, object_vector_weight=config.object_vector_weight * ratio)
+
+
 def load(path):
     """Read a checkpoint written by save(); returns a NeoRLAgent (or BrownianAgent).
 
@@ -158,7 +185,14 @@ def load(path):
         raise CheckpointError(f"{path}: checkpoint format version {version!r} not supported "
                               f"(this horde {__version__} reads versions 1..{FORMAT_VERSION})")
     try:
-        config = AgentConfig.from_dict(meta["agent"])
+        fields = dict(meta["agent"])
+        former = "object_vector_keep" not in fields
+        if former:
+            # written when an object-vector map kept all m² learners
+            ov = [sp.n for sp in AgentConfig(name=fields.get("name", "brownian")).maps
+                  if sp.prefix == "O"]
+            fields["object_vector_keep"] = max(ov, default=1) // 2
+        config = AgentConfig.from_dict(fields)
         # version 1 listed place maps by resolution, version 2 lists every map by name
         maps = tuple(sp.key for sp in as_specs(meta["maps"])) if meta["maps"] else ()
         steps = int(meta["steps"])
@@ -193,6 +227,8 @@ def load(path):
             raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
         if not tables.flags.writeable:
             tables = tables.copy()
+        if former:
+            config = _former_scale(config, extent, radius)
         agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
@@ -200,6 +236,7 @@ def load(path):
                            velocity_max=config.velocity_max, radius=radius,
                            learn_on=config.learn_on,
                            object_vector_weight=config.object_vector_weight,
-                           priorities=config.priorities, priority_rate=config.priority_rate)
+                           priorities=config.priorities, priority_rate=config.priority_rate,
+                           object_vector_keep=config.object_vector_keep)
     agent.steps = steps
     return agent

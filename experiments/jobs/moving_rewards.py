@@ -12,14 +12,13 @@ Layout: ``OUT/sweep.json`` and one results directory per point,
 (``horde report OUT``, claim 6) reads such a sweep as agents named
 ``<agent> (<priorities>)`` (swapped) and ``<agent> (<priorities>, control)``.
 
-Recovery (:func:`recovery`): on the curves averaged over runs, the first t >= 0
-such that the swapped agent's mean reward over ``[swap + t, swap + t + W)``
-(W = ``RECOVERY_WINDOW``) is at least ``RECOVERY_FRACTION`` of the control's over
-the same window; ``inf`` ("never") if no such window fits in the run.
+Recovery (``experiments.analysis.recovery``, re-exported here): on the curves averaged
+over runs, the first t >= 0 such that the swapped agent's mean reward over
+``[swap + t, swap + t + W)`` (W = ``RECOVERY_WINDOW``) is at least ``RECOVERY_FRACTION``
+of the control's over the same window; ``inf`` ("never") if no such window fits in the run.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -28,84 +27,10 @@ import numpy as np
 from experiments import store
 from experiments.jobs import batch
 
-RECOVERY_WINDOW = 5_000
-RECOVERY_FRACTION = 0.9
-CI_STEP = 10
-"""Resolution (steps) of the window starts that recovery's bootstrap draws test."""
+from experiments.analysis.recovery import (CI_STEP, NEVER, RECOVERY_FRACTION,  # noqa: F401
+                                           RECOVERY_WINDOW, recovery, recovery_ci)
+
 CONTROL = "control"
-NEVER = math.inf
-
-
-# --------------------------------------------------------------------------- the measure
-def recovery(swapped: np.ndarray, control: np.ndarray, swap: int,
-             window: int = RECOVERY_WINDOW, fraction: float = RECOVERY_FRACTION) -> float:
-    """Steps after ``swap`` until the swapped curve recovers; ``inf`` if it never does.
-
-    swapped, control: float[T] curves (reward per step averaged over runs) of the same
-    length. The first t >= 0 with ``mean(swapped[swap+t : swap+t+window]) >= fraction *
-    mean(control[swap+t : swap+t+window])``; windows never reach back before the swap.
-    """
-    s = np.asarray(swapped, dtype=np.float64)
-    c = np.asarray(control, dtype=np.float64)
-    if s.shape != c.shape or s.ndim != 1:
-        raise ValueError(f"swapped and control must be curves of the same length, got {s.shape}, {c.shape}")
-    if isinstance(swap, bool) or not isinstance(swap, (int, np.integer)) or not 0 <= swap <= s.size:
-        raise ValueError(f"swap must be a step in [0, {s.size}], got {swap!r}")
-    n = s.size - swap - window + 1  # windows that fit
-    if n <= 0:
-        return NEVER
-    cs = np.concatenate([[0.0], np.cumsum(s[swap:])])
-    cc = np.concatenate([[0.0], np.cumsum(c[swap:])])
-    ws = cs[window:window + n] - cs[:n]
-    wc = cc[window:window + n] - cc[:n]
-    hit = np.flatnonzero(ws >= fraction * wc)
-    return float(hit[0]) if hit.size else NEVER
-
-
-def recovery_ci(swapped: np.ndarray, control: np.ndarray, swap: int, draws: int | None = None,
-                seed: int | None = None, window: int = RECOVERY_WINDOW,
-                fraction: float = RECOVERY_FRACTION) -> tuple[float, float, float]:
-    """(recovery, low, high): recovery of the run-averaged curves and its paired bootstrap 95% CI.
-
-    swapped, control: reward[R, T] of the same R runs (run i of both has the same seed),
-    resampled together (pairs kept). The estimate is exact to the step; the bootstrap
-    draws test windows starting every ``CI_STEP`` steps (so a bound is the first such start
-    at or after the exact value: the CI is at 10-step resolution, which keeps a report of
-    a full experiment to seconds). ``inf`` bounds mean "never" in that share of draws.
-    """
-    from experiments.analysis.stats import BOOTSTRAP_DRAWS, BOOTSTRAP_SEED
-
-    draws = BOOTSTRAP_DRAWS if draws is None else draws
-    seed = BOOTSTRAP_SEED if seed is None else seed
-    s = np.asarray(swapped)
-    c = np.asarray(control)
-    if s.shape != c.shape or s.ndim != 2:
-        raise ValueError(f"swapped and control must be reward[runs, steps] of one shape, got {s.shape}, {c.shape}")
-    r = s.shape[0]
-    est = recovery(s.mean(axis=0, dtype=np.float64), c.mean(axis=0, dtype=np.float64), swap, window, fraction)
-    if r < 2:
-        return est, math.nan, math.nan
-    k = CI_STEP
-    wb = -(-window // k)  # the window in blocks (rounded up)
-    nb = (s.shape[1] - swap) // k
-    bs = s[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
-    bc = c[:, swap:swap + nb * k].reshape(r, nb, k).sum(axis=2, dtype=np.int64).astype(np.float64)
-    n = nb - wb + 1  # window starts that fit
-    if n <= 0:
-        return est, NEVER, NEVER
-    # per run, the sum over each window: a draw's window sums are their weighted mean
-    cs = np.concatenate([np.zeros((r, 1)), np.cumsum(bs, axis=1)], axis=1)
-    cc = np.concatenate([np.zeros((r, 1)), np.cumsum(bc, axis=1)], axis=1)
-    ws = cs[:, wb:wb + n] - cs[:, :n]
-    wc = fraction * (cc[:, wb:wb + n] - cc[:, :n])
-    rng = np.random.Generator(np.random.PCG64(seed))
-    vals = np.empty(draws)
-    for d in range(draws):
-        wts = np.bincount(rng.integers(0, r, r), minlength=r).astype(np.float64)
-        hit = np.flatnonzero(wts @ ws >= wts @ wc)
-        vals[d] = hit[0] * k if hit.size else NEVER
-    lo, hi = np.quantile(vals, [0.025, 0.975], method="inverted_cdf")
-    return est, float(lo), float(hi)
 
 
 # --------------------------------------------------------------------------- the results
@@ -276,11 +201,19 @@ FIGURE_STEM = "moving-rewards"
 MODES = ("static", "oracle", "learned")
 
 
-def _binned(reward: np.ndarray, start: int, stop: int, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin)."""
+def _binned(reward: np.ndarray, start: int, stop: int, width: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin,
+    the half-width of its 95% t-interval over runs)."""
+    from experiments.analysis.stats import t975
+
     stop = start + (stop - start) // width * width
-    curve = reward[:, start:stop].mean(axis=0, dtype=np.float64).reshape(-1, width).mean(axis=1)
-    return np.arange(curve.size) * width + width / 2, curve
+    per_run = reward[:, start:stop].astype(np.float64).reshape(reward.shape[0], -1, width).mean(axis=2)
+    curve = per_run.mean(axis=0)
+    r = per_run.shape[0]
+    half = (t975(r - 1) * per_run.std(axis=0, ddof=1) / np.sqrt(r) if r > 1
+            else np.full_like(curve, np.nan))
+    return np.arange(curve.size) * width + width / 2, curve, half
 
 
 def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: int = 30_000,
@@ -307,24 +240,26 @@ def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: 
                     continue
                 s = sw.swap_rewards_at
                 lo, hi = max(0, s - b), min(sw.steps, s + f)
-                x, y = _binned(sw.reward, lo, hi, w)
+                x, y, e = _binned(sw.reward, lo, hi, w)
                 ax.plot(x + lo - s, y * 1000, color=colours[mode], label=f"{mode}, swapped")
+                ax.fill_between(x + lo - s, (y - e) * 1000, (y + e) * 1000, color=colours[mode],
+                                alpha=0.15, lw=0)
                 if ctl is not None and mode != "oracle":  # oracle's control is static's (same runs)
-                    x, y = _binned(ctl.reward, lo, hi, w)
+                    x, y, e = _binned(ctl.reward, lo, hi, w)
                     ax.plot(x + lo - s, y * 1000, color=colours[mode], ls=":", lw=1.2,
                             label=f"{mode}, control (no swap)")
             ax.axvline(0, color="k", lw=0.8)
             ax.axhline(0, color="grey", lw=0.5)
             name = f"{a} (no priorities: red is its run)" if agent_kind(a) in PRIORITY_FREE else a
-            ax.set_title(name if row == 0 else f"{a}, zoom", fontsize=10)
-            ax.set_xlabel(f"steps from the swap (bins of {w:,})")
+            ax.set_title(name if row == 0 else f"{a}: {b:,} before to {f:,} after", fontsize=10)
+            ax.set_xlabel(f"steps from the swap (one point per {w:,}-step bin)")
             if j == 0:
-                ax.set_ylabel("reward per 1,000 steps")
+                ax.set_ylabel(f"reward per 1,000 steps\n(rate in {w:,}-step bins)")
     h, lab = axes[0, 0].get_legend_handles_labels()
     runs = next(iter(data.values())).runs if data else 0
     fig.legend(h, lab, loc="lower center", ncol=5, fontsize=8, frameon=False)
-    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs each)",
-                 fontsize=11)
+    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs "
+                 "each; bands: 95% CI of the swapped runs' mean)", fontsize=11)
     fig.tight_layout(rect=(0, 0.06, 1, 0.96))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -34,7 +34,28 @@ _COLOURS = {"brownian": "black", "N3": "tab:blue", "N7": "tab:orange", "N23": "t
             "N23v3": "tab:olive", "N3+N7v3+N23": "tab:cyan", "N7v3+N10v3": "tab:purple",
             "O7": "tab:blue", "O11": "tab:orange", "O21": "tab:green", "O11v3": "tab:red",
             "O11v5": "tab:purple", "N7+O11": "tab:olive", "N3+N7+N23+O11": "tab:pink",
-            "N7v3+O11v5": "tab:gray", "N7v3+N10v3+O11v5": "black"}
+            "N7v3+O11v5": "tab:gray", "N7v3+N10v3+O11v5": "black", "N5v3+N7v3+N10v3": "navy"}
+
+
+_SPARE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+                  "tab:pink", "tab:gray", "tab:olive", "tab:cyan", "black", "gold", "navy",
+                  "lime", "magenta", "teal", "maroon", "darkkhaki", "slateblue", "coral")
+
+
+def figure_colours(names) -> dict[str, str]:
+    """One colour per curve of one figure, no two alike: each agent's stable colour
+    (``_COLOURS``) unless an earlier agent of the figure has it, then the first unused spare."""
+    used: dict[str, str] = {}
+    taken: set[str] = set()
+    for name in names:
+        c = _COLOURS.get(name)
+        if c is None or c in taken:
+            c = next((s for s in _SPARE_COLOURS if s not in taken), None)
+            if c is None:  # more curves than colours: cycle, never reuse within the first 20
+                c = _SPARE_COLOURS[len(used) % len(_SPARE_COLOURS)]
+        used[name] = c
+        taken.add(c)
+    return used
 
 
 def _pyplot():
@@ -91,52 +112,111 @@ def per_step_curve(reward: np.ndarray, window: int) -> tuple[np.ndarray, np.ndar
     return t[idx], smooth[idx]
 
 
+def per_step_band(reward: np.ndarray, window: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high): the 95% t-interval over runs of the runs' own moving averages at steps t.
+
+    The curve of :func:`per_step_curve` is the mean of those per-run averages; NaN bands for
+    a single run.
+    """
+    r = reward.shape[0]
+    window = max(1, min(window, reward.shape[1]))
+    c = np.zeros((r, reward.shape[1] + 1), dtype=np.int32)
+    np.cumsum(reward, axis=1, dtype=np.int32, out=c[:, 1:])
+    t = np.asarray(t, dtype=np.int64)
+    per_run = (c[:, t] - c[:, t - window]) / window  # the window that ends at step t
+    m = per_run.mean(axis=0)
+    if r < 2:
+        return np.full_like(m, np.nan), np.full_like(m, np.nan)
+    h = t975(r - 1) * per_run.std(axis=0, ddof=1) / np.sqrt(r)
+    return m - h, m + h
+
+
 def plot_accumulated(data: dict, out_dir: Path, title: str = "") -> list[Path]:
-    """Experiment 1's figure: accumulated reward vs time steps, mean and 95% band per agent."""
+    """Experiment 1's figure: accumulated reward vs time steps, mean and 95% band per agent;
+    the legend below the axes, off the data."""
+    return _save(plot_accumulated_figure(data, title), out_dir, "accumulated")
+
+
+def plot_accumulated_figure(data: dict, title: str = ""):
+    """The Figure of :func:`plot_accumulated`."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    colours = figure_colours(data)
     for name, a in data.items():
         t, m, lo, hi = accumulated_curves(a.reward)
-        colour = _COLOURS.get(name)
+        colour = colours[name]
         ax.plot(t, m, label=f"{_label(name)} ({a.runs} runs)", color=colour, lw=1.5)
         ax.fill_between(t, lo, hi, color=colour, alpha=0.2, lw=0)
     ax.axhline(0, color="grey", lw=0.5)
     ax.set_xlabel("time steps")
     ax.set_ylabel("accumulated reward")
     ax.set_title(title or "Accumulated reward (mean over runs, shaded: 95% CI)")
-    ax.legend(loc="upper left", fontsize=8)
+    fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     ax.grid(alpha=0.3)
-    return _save(fig, out_dir, "accumulated")
+    return fig
 
 
-def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "") -> list[Path]:
+def plot_per_step(data: dict, out_dir: Path, window: int = DEFAULT_WINDOW, title: str = "",
+                  early: int | None = None) -> list[Path]:
     """Experiment 2's figure: reward per time step averaged over runs, with the algebraic sum of the layers."""
-    return _save(per_step_figure(data, window, title), out_dir, "per_step")
+    return _save(per_step_figure(data, window, title, early), out_dir, "per_step")
 
 
-def per_step_figure(data: dict, window: int = DEFAULT_WINDOW, title: str = ""):
+EARLY_STEPS = 30_000
+"""The span of the early panel (the first steps, where "learns faster at first" is read)."""
+EARLY_WINDOW = 1_000
+"""Its moving-average window: a point every step from step 1,000 on."""
+
+
+def per_step_figure(data: dict, window: int = DEFAULT_WINDOW, title: str = "",
+                    early: int | None = None):
     """The Figure of :func:`plot_per_step`; its legend sits below the axes, never on a curve.
 
+    Each curve carries its 95% band over runs (:func:`per_step_band`). ``early``: also a
+    panel of the first ``early`` steps with a moving average of ``EARLY_WINDOW`` steps, so
+    the start of a run (hidden by the main panel's longer window) can be read.
     (Inside the axes any corner is crossed by some agent's curve: N10 rises through
     the upper left around 40-55 k steps of experiment 1.)
     """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    if early:
+        fig, (ax, ax0) = plt.subplots(1, 2, figsize=(11, 4.7), layout="constrained",
+                                      width_ratios=(1.6, 1), sharey=True)
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
     steps = {a.steps for a in data.values()}
     w = min(window, min(steps))
-    for name, a in data.items():
-        t, y = per_step_curve(a.reward, w)
-        ax.plot(t, y, label=f"{_label(name)} ({a.runs} runs)", color=_COLOURS.get(name), lw=1.3)
-    if all(n in data for n in SUM_LAYERS) and len({data[n].steps for n in SUM_LAYERS}) == 1:
-        curves = [per_step_curve(data[n].reward, w) for n in SUM_LAYERS]
-        ax.plot(curves[0][0], sum(c[1] for c in curves), color="grey", ls="--", lw=1.3,
-                label="N3 + N7 + N23 (algebraic sum)")
-    ax.axhline(0, color="grey", lw=0.5)
+    colours = figure_colours(data)
+    panels = [(ax, w, None)]
+    if early:
+        panels.append((ax0, min(EARLY_WINDOW, min(steps)), min(early, min(steps))))
+    for axis, win, upto in panels:
+        for name, a in data.items():
+            reward = a.reward if upto is None else a.reward[:, :upto]
+            t, y = per_step_curve(reward, win)
+            lo, hi = per_step_band(reward, win, t)
+            axis.plot(t, y, label=f"{_label(name)} ({a.runs} runs)" if axis is ax else None,
+                      color=colours[name], lw=1.3)
+            axis.fill_between(t, lo, hi, color=colours[name], alpha=0.18, lw=0)
+        if all(n in data for n in SUM_LAYERS) and len({data[n].steps for n in SUM_LAYERS}) == 1:
+            curves = [per_step_curve(data[n].reward if upto is None else data[n].reward[:, :upto],
+                                     win) for n in SUM_LAYERS]
+            axis.plot(curves[0][0], sum(c[1] for c in curves), color="grey", ls="--", lw=1.3,
+                      label="N3 + N7 + N23 (algebraic sum)" if axis is ax else None)
+        axis.axhline(0, color="grey", lw=0.5)
+        axis.grid(alpha=0.3)
     ax.set_xlabel(f"time steps (each point: moving average over the last {w:,} time steps)")
-    ax.set_ylabel("reward per time step (mean over runs)")
-    ax.set_title(title or "Reward per time step")
+    ax.set_ylabel("reward per time step\n(mean over runs, band: 95% CI)")
+    if early:
+        fig.suptitle(title or "Reward per time step", fontsize=11)
+        ax.set_title("the whole run", fontsize=10)
+    else:
+        ax.set_title(title or "Reward per time step")
+    if early:
+        ax0.set_xlabel(f"time steps (moving average over the last {panels[1][1]:,})")
+        ax0.set_title(f"the first {panels[1][2]:,} steps", fontsize=10)
+        ax0.set_xlim(0, panels[1][2])
     fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
-    ax.grid(alpha=0.3)
     return fig
 
 
@@ -273,10 +353,55 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
     fig_dir = Path(figures) if figures else out / "figures"
     prefix = title_of(data)
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
-    paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")
+    from experiments import store
+
+    name = store.read_manifest(out)["config"].get("name")
+    paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)",
+                           early=EARLY_STEPS if name == "modalities" else None)
     paths += plot_discretization(fig_dir)
     paths.append(write_summary_csv(data, fig_dir))
     return paths
+
+
+def plot_agents(paths: Iterable[str | Path], agents: Iterable[str], figures: str | Path,
+                window: int = DEFAULT_WINDOW, stem: str = "", title: str = "",
+                early: int | None = EARLY_STEPS) -> list[Path]:
+    """The figures of a chosen set of agents, read from several results directories.
+
+    agents: names as the directories hold them, drawn in this order, each read from the first
+    directory (in the order given) that holds it; figures: where ``<stem>accumulated``,
+    ``<stem>per_step`` (with the early panel unless ``early`` is None) and
+    ``<stem>summary_per_1000_steps.csv`` go.
+    """
+    from experiments import store
+    from experiments.analysis.report import AgentData
+
+    dirs = []
+    for p in map(Path, paths):
+        if not (p / store.MANIFEST).is_file():
+            raise ValueError(f"{p}: not a results directory (no {store.MANIFEST}); with --agents "
+                             "name results directories (or sweep points) themselves")
+        dirs.append(p)
+    names = [a.strip() for a in agents if a.strip()]
+    data = {}
+    for a in names:
+        d = next((d for d in dirs if a in store.list_agents(d)), None)
+        if d is None:
+            held = sorted({x for d in dirs for x in store.list_agents(d)})
+            raise ValueError(f"--agents: {a} is in none of the directories given; they hold "
+                             f"{', '.join(held)}")
+        data[a] = AgentData(a, store.load_agent(d, a)["reward"], str(d))
+    out = Path(figures)
+    prefix = f"{title}: " if title else ""
+    paths_out = _save(plot_accumulated_figure(data, f"{prefix}accumulated reward (mean, 95% CI band)"),
+                         out, f"{stem}accumulated")
+    paths_out += _save(per_step_figure(data, window, f"{prefix}reward per time step (mean over runs)",
+                                          early), out, f"{stem}per_step")
+    csv = write_summary_csv(data, out)
+    if stem:
+        csv = csv.rename(out / f"{stem}{csv.name}")
+    paths_out.append(csv)
+    return paths_out
 
 
 def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[Path]:
@@ -302,9 +427,18 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     if args.window < 1:
         raise ValueError(f"--window={args.window}: must be >= 1")
-    for d, why in find_results(args.out)[1].items():
-        print(f"horde plot: skipped {d}: {why}", file=sys.stderr)
-    for p in plot_all(args.out, args.window):
+    if args.agents:
+        if not args.figures:
+            raise ValueError("--agents needs --figures DIR (where the chosen agents' figures go)")
+        written = plot_agents(args.out, args.agents.split(","), args.figures, args.window,
+                              args.stem or "", args.title or "")
+    else:
+        if args.figures or args.stem or args.title:
+            raise ValueError("--figures, --stem and --title go with --agents")
+        for d, why in find_results(args.out)[1].items():
+            print(f"horde plot: skipped {d}: {why}", file=sys.stderr)
+        written = plot_all(args.out, args.window)
+    for p in written:
         print(p)
     return 0
 
@@ -323,4 +457,11 @@ def register(subparsers) -> None:
     p.add_argument("--window", type=int, default=DEFAULT_WINDOW, metavar="STEPS",
                    help=f"moving-average window of the per-step figure (default {DEFAULT_WINDOW}; "
                         "capped at the run length)")
+    p.add_argument("--agents", default=None, metavar="A,B",
+                   help="draw only these agents, in this order, each read from the first of the "
+                        "directories given that holds it; needs --figures")
+    p.add_argument("--figures", default=None, metavar="DIR",
+                   help="with --agents: the folder for the figures and the CSV")
+    p.add_argument("--stem", default=None, help="with --agents: a prefix of the file names")
+    p.add_argument("--title", default=None, help="with --agents: the figures' title prefix")
     p.set_defaults(func=cmd_plot)
