@@ -42,9 +42,11 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop", "frame_skip", "swap_rewards_at")
 AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
-                "object_vector_weight", "priorities", "priority_rate")
+                "object_vector_weight", "priorities", "priority_rate", "alpha_schedule",
+                "alpha_min", "alpha_power")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
+ALPHA_SCHEDULES = ("constant", "visits")  # horde.learners.SCHEDULES
 
 
 @dataclass(frozen=True)
@@ -95,6 +97,12 @@ class RunParameters:
     """LMS rate of learned priorities, in (0, 1] (docs/moving-rewards.md)."""
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
+    alpha_schedule: str = "constant"
+    """Step size of each update: ``constant`` (alpha) or ``visits`` (max(alpha_min, alpha * n^-alpha_power), n the updates of that state and thrust in that map so far, this one included; docs/long-runs.md)."""
+    alpha_min: float = 0.01
+    """Floor of the ``visits`` schedule's step size, in [0, alpha]; ignored by ``constant``."""
+    alpha_power: float = 0.5
+    """Exponent of the ``visits`` schedule, in (0, 1]; ignored by ``constant``."""
     mono: MonoParams = MonoParams()
     """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""
     dqn: DQNParams = DQNParams()
@@ -518,6 +526,12 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("priority_rate", 0.0 < cfg.priority_rate <= 1.0, "must be in (0, 1]"),
         ("swap_rewards_at", cfg.swap_rewards_at is None or cfg.swap_rewards_at >= 0,
          "must be none (never) or a step index >= 0"),
+        ("alpha_schedule", cfg.alpha_schedule in ALPHA_SCHEDULES,
+         f"must be one of {', '.join(ALPHA_SCHEDULES)}"),
+        ("alpha_power", 0.0 < cfg.alpha_power <= 1.0, "must be in (0, 1]"),
+        ("alpha_min", 0.0 <= cfg.alpha_min <= 1.0, "must be in [0, alpha]"),
+        ("alpha_min", cfg.alpha_schedule == "constant" or cfg.alpha_min <= cfg.alpha,
+         f"must be in [0, alpha] (alpha={cfg.alpha!r}): the floor of the step size"),
     ]
     for key, ok, allowed in checks:
         if not ok:

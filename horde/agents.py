@@ -27,12 +27,17 @@ import numpy as np
 from envs.waterworld.rngbox import BoxedRng
 from horde import arbiter, learners
 from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
+from horde.learners import schedule_code, schedule_params
 from horde.maps import Board, MapArrays
 from horde.modality import MapSpec, maps_name, parse_maps
 from horde.nres import MapSet
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 BROWNIAN = "brownian"
+ALPHA_MIN = 0.01
+"""Default floor of the ``visits`` step-size schedule (docs/long-runs.md)."""
+ALPHA_POWER = 0.5
+"""Default exponent of the ``visits`` step-size schedule (docs/long-runs.md)."""
 
 
 class LearnOn(str, enum.Enum):
@@ -105,6 +110,14 @@ class AgentConfig:
     least mean squares of each step's reward on its captures by kind; docs/moving-rewards.md)."""
     priority_rate: float = PRIORITY_RATE
     """LMS rate of ``learned`` priorities, in (0, 1] (unused otherwise)."""
+    alpha_schedule: str = "constant"
+    """Step size of each update: ``constant`` (α, every update) or ``visits``
+    (``max(alpha_min, α · n^−alpha_power)``, n the number of updates of that (state, thrust)
+    in that map so far, this one included; horde.learners.step_size)."""
+    alpha_min: float = ALPHA_MIN
+    """Floor of the ``visits`` schedule's step size, in [0, alpha] (unused by ``constant``)."""
+    alpha_power: float = ALPHA_POWER
+    """Exponent of the ``visits`` schedule, in (0, 1] (unused by ``constant``)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -148,6 +161,17 @@ class AgentConfig:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "priority_rate",
                            _real("priority_rate", self.priority_rate, 0.0, 1.0, lo_open=True))
+        try:
+            schedule_code(self.alpha_schedule)
+        except ValueError as exc:
+            raise ValueError(f"AgentConfig.{exc}") from None
+        object.__setattr__(self, "alpha_power",
+                           _real("alpha_power", self.alpha_power, 0.0, 1.0, lo_open=True))
+        object.__setattr__(self, "alpha_min", _real("alpha_min", self.alpha_min, 0.0, 1.0))
+        if self.alpha_schedule != "constant" and self.alpha_min > self.alpha:
+            raise ValueError(f"AgentConfig.alpha_min={self.alpha_min!r} is above "
+                             f"alpha={self.alpha!r}: the {self.alpha_schedule} schedule's floor "
+                             "must be in [0, alpha]")
 
     @property
     def is_brownian(self) -> bool:
@@ -250,13 +274,16 @@ class NeoRLAgent:
                  rng: np.random.Generator | None = None, eoi_weights=None,
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
                  learn_on="step", radius=None, object_vector_weight=1.0,
-                 priorities="static", priority_rate=PRIORITY_RATE):
+                 priorities="static", priority_rate=PRIORITY_RATE, alpha_schedule="constant",
+                 alpha_min=ALPHA_MIN, alpha_power=ALPHA_POWER, counts: np.ndarray | None = None):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
                                   velocity_max=velocity_max, learn_on=learn_on,
                                   object_vector_weight=object_vector_weight,
-                                  priorities=priorities, priority_rate=priority_rate)
+                                  priorities=priorities, priority_rate=priority_rate,
+                                  alpha_schedule=alpha_schedule, alpha_min=alpha_min,
+                                  alpha_power=alpha_power)
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -290,6 +317,18 @@ class NeoRLAgent:
             if sp.prefix == "O":  # the object-vector maps' weight against the place maps
                 self.scales[m] *= self.config.object_vector_weight
         self.alpha32 = np.float32(self.config.alpha)
+        self.schedule_code = schedule_code(self.config.alpha_schedule)
+        self.schedule_params = schedule_params(self.config.alpha, self.config.alpha_min,
+                                               self.config.alpha_power)
+        shape = learners.visit_counts(self.specs).shape
+        if counts is None:
+            self.counts = np.zeros(shape, dtype=np.int64)
+        else:
+            if (not isinstance(counts, np.ndarray) or counts.dtype != np.int64
+                    or counts.shape != shape or not counts.flags.c_contiguous):
+                raise ValueError(f"counts must be a C-contiguous int64{list(shape)} array for "
+                                 f"{self.mapset.name}")
+            self.counts = counts if counts.flags.writeable else counts.copy()
         self.gamma32 = np.float32(self.config.gamma)
         if eoi_weights is None:
             eoi_weights = (0.0, 0.0) if self.config.priorities == "learned" else (1.0, -1.0)
@@ -374,6 +413,16 @@ class NeoRLAgent:
         """float32[S, 4, K] = Q[s, a, k] of a map named "N7" / "N7v3" or 7 (a view)."""
         m = self._map_pos(map_)
         return learners.map_table(self.q, self.qoff, m, self.specs[m])
+
+    def visits(self, map_) -> np.ndarray:
+        """int64[S, 4]: how many updates each (state, thrust) of a map has had (a view).
+
+        All learners of a map update on the same transitions, so one count per map and
+        state-thrust; the ``visits`` step-size schedule reads it (horde.learners.visit).
+        """
+        m = self._map_pos(map_)
+        s_ = self.specs[m].num_states
+        return self.counts[m, : s_ * learners.NUM_THRUSTS].reshape(s_, learners.NUM_THRUSTS)
 
     def learner(self, learner) -> np.ndarray:
         """float32[S, 4] = Q_k[s, a] of one learner (``learner_<i>``, ``N7[r,c]`` or int; a view)."""
@@ -581,7 +630,8 @@ class NeoRLAgent:
         learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, self._kt, a,
                                  self._st_t, self._kt_t, self._nst_t, self.alpha32, self.gamma32,
                                  self.config.terminate, self._y,
-                                 self.config.learn_on == LearnOn.CELL_CHANGE)
+                                 self.config.learn_on == LearnOn.CELL_CHANGE, self.counts,
+                                 self.schedule_code, self.schedule_params)
         self.steps += 1
         return True
 
@@ -610,7 +660,14 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       eoi_weights=eoi_weights,
                       velocity_max=config.velocity_max, num_eois=num_eois,
                       learn_on=config.learn_on, object_vector_weight=config.object_vector_weight,
-                      priorities=config.priorities, priority_rate=config.priority_rate)
+                      priorities=config.priorities, priority_rate=config.priority_rate,
+                      **schedule_kwargs(config))
+
+
+def schedule_kwargs(config: AgentConfig) -> dict:
+    """The step-size schedule's keyword arguments of NeoRLAgent, from a config."""
+    return {"alpha_schedule": config.alpha_schedule, "alpha_min": config.alpha_min,
+            "alpha_power": config.alpha_power}
 
 
 def initial_priorities(config: AgentConfig, params=None) -> tuple[float, float]:

@@ -3,10 +3,13 @@
 A checkpoint travels between people and clusters, so it is plain arrays and
 JSON, read with ``np.load(..., allow_pickle=False)`` and nothing else:
 ``tables`` (the agent's flat float32 buffer, every map's ``Q[s, a, k]`` in map
-order, see horde.learners) and ``metadata`` (a JSON string: format, format
+order, see horde.learners), ``counts`` (int64[M, 4 S]: each map's number of updates
+per (state, thrust), which the ``visits`` step-size schedule reads) and ``metadata`` (a JSON string: format, format
 version, package version, agent name and maps, hyper-parameters, extent, radius, EoI
 weights (the current priorities w, learned or told: kept), steps seen, the generator's
-state, and a CRC-32 of the tables).
+state, and CRC-32s of the tables and counts). Files of versions 1 and 2 hold no
+counts: they load with zero counts (they were written by agents whose step size was
+the constant α, the only schedule then, and their config reads as ``constant``).
 Anything else — a truncated download, flipped bytes, some other .npz — is
 refused with :class:`CheckpointError` (a ValueError) saying what is wrong.
 Nothing is written over an existing file unless ``overwrite=True``; the file
@@ -25,12 +28,12 @@ from pathlib import Path
 import numpy as np
 
 from horde import __version__
-from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent
-from horde.learners import table_offsets
+from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent, schedule_kwargs
+from horde.learners import table_offsets, visit_counts
 from horde.modality import as_specs
 
 FORMAT = "horde-checkpoint"
-FORMAT_VERSION = 2  # 2: maps by name ("N7v3"), velocity_max in the agent config; 1 read too
+FORMAT_VERSION = 3  # 3: visit counts; 2: maps by name ("N7v3"), velocity_max; 1, 2 read too
 _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
 
 
@@ -85,6 +88,7 @@ def metadata(agent) -> dict:
                          "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: (m^2, 4, "
                          "m^2); O<m>v<V>: (m^2 V^2, 4, m^2))"),
         "tables_crc32": None,
+        "counts_crc32": None,
     }
 
 
@@ -95,7 +99,9 @@ def save(agent, path, overwrite: bool = False) -> Path:
         raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
     meta = metadata(agent)
     q = agent.q if isinstance(agent, NeoRLAgent) else np.zeros(0, dtype=np.float32)
+    counts = agent.counts if isinstance(agent, NeoRLAgent) else np.zeros((0, 4), dtype=np.int64)
     meta["tables_crc32"] = _crc32(q)
+    meta["counts_crc32"] = _crc32(counts)
     text = json.dumps(meta, sort_keys=True)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = _create_temp(path.parent, path.name + ".", ".tmp")
@@ -103,7 +109,7 @@ def save(agent, path, overwrite: bool = False) -> Path:
         with os.fdopen(fd, "wb") as f:
             # A file object keeps np.savez from appending ".npz"; uncompressed, so
             # the tables stream out in chunks (no second 1 GB buffer for N90).
-            np.savez(f, tables=q, metadata=np.array(text))
+            np.savez(f, tables=q, counts=counts, metadata=np.array(text))
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -121,11 +127,12 @@ def _read(path: Path):
     try:
         with np.load(path, allow_pickle=False) as z:
             names = set(z.files)
-            if names != {"tables", "metadata"}:
+            if names not in ({"tables", "metadata"}, {"tables", "counts", "metadata"}):
                 raise CheckpointError(f"{path}: not a horde checkpoint (arrays {sorted(names)}, "
-                                      "expected 'tables' and 'metadata')")
+                                      "expected 'tables', 'counts' and 'metadata')")
             text = z["metadata"]
             tables = z["tables"]
+            counts = z["counts"] if "counts" in names else None
     except CheckpointError:
         raise
     except FileNotFoundError:
@@ -138,7 +145,7 @@ def _read(path: Path):
         meta = json.loads(str(text))
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: metadata is not valid JSON ({exc})") from None
-    return meta, tables
+    return meta, tables, counts
 
 
 def load(path):
@@ -150,7 +157,7 @@ def load(path):
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint at {path}")
-    meta, tables = _read(path)
+    meta, tables, counts = _read(path)
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a horde checkpoint (format {meta.get('format') if isinstance(meta, dict) else None!r})")
     version = meta.get("format_version")
@@ -176,6 +183,19 @@ def load(path):
         raise CheckpointError(f"{path}: tables hold {tables.size} floats, {config.name} needs {expected}")
     if _crc32(tables) != crc:
         raise CheckpointError(f"{path}: tables do not match their checksum (corrupt file)")
+    if (counts is None) != (version < 3):
+        raise CheckpointError(f"{path}: a version {version} checkpoint "
+                              f"{'without' if counts is None else 'with'} visit counts")
+    if counts is not None:
+        if counts.dtype != np.int64 or counts.ndim != 2:
+            raise CheckpointError(f"{path}: counts must be an int64[M, 4 S] array, got "
+                                  f"{counts.dtype}{list(counts.shape)}")
+        try:
+            counts_crc = int(meta["counts_crc32"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
+        if _crc32(np.ascontiguousarray(counts)) != counts_crc:
+            raise CheckpointError(f"{path}: counts do not match their checksum (corrupt file)")
     rng = np.random.Generator(np.random.PCG64())
     try:
         rng.bit_generator.state = rng_state
@@ -200,6 +220,18 @@ def load(path):
                            velocity_max=config.velocity_max, radius=radius,
                            learn_on=config.learn_on,
                            object_vector_weight=config.object_vector_weight,
-                           priorities=config.priorities, priority_rate=config.priority_rate)
+                           priorities=config.priorities, priority_rate=config.priority_rate,
+                           **schedule_kwargs(config), counts=_counts_for(path, counts, config))
     agent.steps = steps
     return agent
+
+
+def _counts_for(path: Path, counts, config: AgentConfig) -> np.ndarray:
+    """The agent's visit counts from the file (zeros for files before version 3), shape checked."""
+    shape = visit_counts(config.maps).shape
+    if counts is None:
+        return np.zeros(shape, dtype=np.int64)
+    if counts.shape != shape:
+        raise CheckpointError(f"{path}: counts have shape {list(counts.shape)}, {config.name} "
+                              f"needs {list(shape)}")
+    return np.ascontiguousarray(counts)

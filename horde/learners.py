@@ -23,7 +23,8 @@ what the tests check against a loop of scalar learners.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from horde._jit import source_salt
 from horde.fpmode import flush_begin, flush_begin_if, flush_end
@@ -144,12 +145,92 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, termina
         q[w + k] = ovf_update(q[w + k], y[k], alpha)
 
 
+# --------------------------------------------------------------------------- step sizes
+SCHEDULES = ("constant", "visits")
+"""The step-size schedules (``AgentConfig.alpha_schedule``), by code: their index here."""
+CONSTANT, VISITS = 0, 1
+
+
+def schedule_code(name: str) -> int:
+    """The code of a schedule named ``constant`` or ``visits``; ValueError for another name."""
+    try:
+        return SCHEDULES.index(name)
+    except ValueError:
+        raise ValueError(f"alpha_schedule={name!r}: must be one of "
+                         f"{', '.join(repr(s) for s in SCHEDULES)}") from None
+
+
+def visit_counts(maps) -> np.ndarray:
+    """Zeroed ``int64[M, 4 · max S]``: map m's count of updates of (s, a) at ``[m, 4 s + a]``."""
+    specs = _specs(maps)
+    return np.zeros((len(specs), NUM_THRUSTS * max((sp.num_states for sp in specs), default=1)),
+                    dtype=np.int64)
+
+
+def schedule_params(alpha, alpha_min, alpha_power) -> np.ndarray:
+    """float64[3] (α₀, alpha_min, alpha_power): what the kernels read of a schedule."""
+    return np.array([float(alpha), float(alpha_min), float(alpha_power)], dtype=np.float64)
+
+
+@njit(cache=True, inline="always")
+def step_size(schedule, alpha, sp, n):
+    """The step size (float32) of an update that is the n-th (n >= 1) of its (s, a) in its map.
+
+    schedule: CONSTANT (``alpha``, the float32 α itself) or VISITS
+    (``max(alpha_min, α₀ · n^−alpha_power)`` evaluated in float64, then rounded to float32);
+    sp: float64[3] = (α₀, alpha_min, alpha_power) (:func:`schedule_params`).
+    """
+    if schedule == CONSTANT:
+        return alpha
+    v = sp[0] * float(n) ** -sp[2]
+    if v < sp[1]:
+        v = sp[1]
+    return np.float32(v)
+
+
+@njit(cache=True, inline="always")
+def visit(counts, m, s, a, schedule, alpha, sp):
+    """Count one update of (s, a) in map m (``counts[m, 4 s + a] += 1``); return its step size.
+
+    The count includes this update: the first update of a pair is its n = 1 (α₀).
+    """
+    i = s * NUM_THRUSTS + a
+    n = counts[m, i] + 1
+    counts[m, i] = n
+    return step_size(schedule, alpha, sp, n)
+
+
+@njit(cache=True)
+def visit_step_sizes(counts, maps, states, a_tm1, schedule, alpha, sp, out):
+    """For each update i in order: count (maps[i], states[i], a_tm1) and write its step size.
+
+    For doors that update learner by learner (``learn_learners``): one entry per map and
+    stream that learns, in the order :func:`learn_streams` takes them (map by map, a map's
+    streams in order), so the counts and step sizes are the fast loop's.
+    counts: int64[M, 4 S]; maps, states: int64[U]; out: float32[U].
+    """
+    for i in range(maps.shape[0]):
+        out[i] = visit(counts, maps[i], states[i], a_tm1, schedule, alpha, sp)
+
+
+def _alpha_of(alpha, i):
+    """A learner's step size: ``alpha`` itself (one for all) or ``alpha[i]`` (one per learner)."""
+    return alpha[i] if isinstance(alpha, np.ndarray) else alpha
+
+
+@overload(_alpha_of, inline="always")
+def _alpha_of_overload(alpha, i):
+    if isinstance(alpha, types.Array):
+        return lambda alpha, i: alpha[i]
+    return lambda alpha, i: alpha
+
+
 def _build_stream_learners(salt):
     """learn_streams and learn_learners, their numba cache keyed to horde.fpmode and horde.place."""
 
     @njit(cache=True, inline="always")
     def learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
-                      only_on_change=False):
+                      only_on_change=False, counts=None, schedule=CONSTANT, sp=None):
         """Update every learner of every map from the step's streams (one body transition).
 
         q: float32[total] flat tables; mi: int64[M, 7] the compiled map arrays
@@ -162,6 +243,12 @@ def _build_stream_learners(salt):
         did not change (a place map: the body stayed in its cell, whatever its velocity)
         teaches nothing. If a map's modality asks (``mi``'s flush column), the updates run
         with subnormals flushed to zero (horde.fpmode).
+
+        Step sizes: counts (int64[M, 4 S], :func:`visit_counts`) counts every update of
+        (s, a) in its map, a stream's update reading the counts as the previous stream of
+        the step left them; each update's α is :func:`step_size` of ``schedule`` (CONSTANT:
+        ``alpha``; VISITS: from its count, sp = :func:`schedule_params`). counts None: no
+        counting, ``alpha`` for every update.
         """
         salt  # cache key (horde._jit)
         mode = flush_begin(mi)
@@ -171,7 +258,10 @@ def _build_stream_learners(salt):
             for j in range(nst[m]):
                 if only_on_change and kt_tm1[m, j] == kt_t[m, j]:
                     continue
-                update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], alpha, gamma,
+                a_j = alpha
+                if counts is not None:
+                    a_j = visit(counts, m, st_tm1[m, j], a_tm1, schedule, alpha, sp)
+                update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], a_j, gamma,
                            terminate, y)
         flush_end(mode)
 
@@ -184,8 +274,9 @@ def _build_stream_learners(salt):
         each learner's reward from the env's dict. q: float32[total] flat tables; for
         learner i: base[i] (int64) where its map's table ``Q[s, a, k]`` starts,
         num_cells[i] = K = N², cell[i] = its k; s_tm1[i], s_t[i]: int64 its cells before /
-        after; a_tm1: int64 the body's thrust; c_t: float32[L] the cumulants; alpha,
-        gamma: float32; terminate: bool; flush: bool, subnormals flushed to zero as
+        after; a_tm1: int64 the body's thrust; c_t: float32[L] the cumulants; alpha:
+        float32 (every learner's) or float32[L] (learner i's, e.g. from
+        :func:`visit_step_sizes`); gamma: float32; terminate: bool; flush: bool, subnormals flushed to zero as
         :func:`learn_streams` does for the agent's maps (``MapArrays.flush_subnormals``).
         The same ``ovf_target`` / ``ovf_update`` as :func:`update_map`, so place-cell
         cumulants ``c = [k == s_t]`` give its bits.
@@ -199,7 +290,7 @@ def _build_stream_learners(salt):
             m = max(max(q[r], q[r + K]), max(q[r + 2 * K], q[r + 3 * K]))
             y = ovf_target(c_t[i], m, gamma, terminate)
             w = base[i] + (s_tm1[i] * NUM_THRUSTS + a_tm1) * K + k
-            q[w] = ovf_update(q[w], y, alpha)
+            q[w] = ovf_update(q[w], y, _alpha_of(alpha, i))
         flush_end(mode)
 
     return learn_streams, learn_learners
@@ -211,17 +302,19 @@ learn_streams, learn_learners = _build_stream_learners(source_salt("horde.fpmode
 def _build_learn_from_body(salt):
     @njit(cache=True, inline="always")
     def learn_from_body(q, mi, mf, body_t, eois_t, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha,
-                        gamma, terminate, y, only_on_change=False):
+                        gamma, terminate, y, only_on_change=False, counts=None, schedule=CONSTANT,
+                        sp=None):
         """learn_streams with the streams after the step observed from the body and EoIs.
 
         body_t: float64[>= 4] the body's post-move (x, y, vx, vy), read before any board
         reset; eois_t: float64[C, >= 3] the EoIs as the streams see them after the step.
         st_t, kt_t, nst are written (the new states) so the caller can reuse them.
+        counts, schedule, sp: the step sizes, as :func:`learn_streams` takes them.
         """
         salt  # cache key (horde._jit): recompile when a modality's kernels change
         observe_streams(mi, mf, body_t, eois_t, st_t, kt_t, nst)
         learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
-                      only_on_change)
+                      only_on_change, counts, schedule, sp)
 
     return learn_from_body
 

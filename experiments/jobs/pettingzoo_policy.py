@@ -25,10 +25,10 @@ import numpy as np
 from numba import njit
 
 from horde._jit import source_salt
-from horde.agents import AgentConfig, NeoRLAgent, initial_priorities
+from horde.agents import AgentConfig, NeoRLAgent, initial_priorities, schedule_kwargs
 from horde.arbiter import act as arbiter_act
 from horde.arbiter import eois_from_observation
-from horde.learners import NUM_THRUSTS, learn_learners
+from horde.learners import CONSTANT, NUM_THRUSTS, learn_learners, visit_step_sizes
 from horde.maps import KERNEL_MODULES
 
 ARBITER = "arbiter_0"
@@ -138,7 +138,8 @@ class HordePolicy:
                                 velocity_max=config.velocity_max, num_eois=p.num_creeps,
                                 learn_on=config.learn_on,
                                 object_vector_weight=config.object_vector_weight,
-                                priorities=config.priorities, priority_rate=config.priority_rate)
+                                priorities=config.priorities, priority_rate=config.priority_rate,
+                                **schedule_kwargs(config))
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names
@@ -163,6 +164,15 @@ class HordePolicy:
         self._rep_get = itemgetter(*self._rep_names) if len(firsts) > 1 else (
             (lambda d, _n=self._rep_names[0]: (d[_n],)) if firsts else (lambda d: ()))
         self._multi = [name for name, _, _ in multi]
+        # The visit counts (horde.learners.visit): one update per map and stream that learns.
+        self._first_one = np.array(firsts, dtype=np.int64)  # a learner of each one-stream map
+        self._maps_one = np.array([one[i][1] for i in firsts], dtype=np.int64)
+        self._group_one = np.repeat(np.arange(len(firsts), dtype=np.int64), self._rep_counts)
+        maps_multi = [m for _, m, _ in multi]
+        self._maps_multi = np.array(sorted(set(maps_multi)), dtype=np.int64)
+        self._group_multi = np.searchsorted(self._maps_multi, np.array(maps_multi, dtype=np.int64))
+        self._first_multi = np.array([maps_multi.index(m) for m in self._maps_multi.tolist()],
+                                     dtype=np.int64)
         self._base, self._num_cells, self._cell = _learner_arrays(a, one)
         # V² of each one-stream learner's map: its target is its state // V² (horde.velocity)
         self._v2 = np.array([a.specs[m].v ** 2 for _, m, _ in one], dtype=np.int64)
@@ -284,16 +294,21 @@ class HordePolicy:
                 transitions = moved if transitions is None else transitions & moved
             if learnt:
                 c_t = np.fromiter(self._get(rewards), np.float32, len(self._one))
+                # each map that learns counts one visit of its (s, a); learners read its α
+                units = (np.ones(self._maps_one.size, dtype=np.bool_) if transitions is None
+                         else np.logical_or.reduceat(transitions, self._first_one))
+                alpha = self._step_sizes(self._maps_one[units], s_tm1[self._first_one[units]],
+                                         units, self._group_one)
                 if transitions is None or transitions.all():
                     learn_learners(a.q, self._base, self._num_cells, self._cell, s_tm1,
-                                   self._a, s_t, c_t, a.alpha32, a.gamma32, a.config.terminate,
+                                   self._a, s_t, c_t, alpha, a.gamma32, a.config.terminate,
                                    a.arrays.flush_subnormals)
                 else:
                     keep = np.flatnonzero(transitions)
                     learn_learners(a.q, self._base[keep], self._num_cells[keep],
                                    self._cell[keep], s_tm1[keep], self._a, s_t[keep], c_t[keep],
-                                   a.alpha32, a.gamma32, a.config.terminate,
-                                   a.arrays.flush_subnormals)
+                                   alpha if np.ndim(alpha) == 0 else alpha[keep], a.gamma32,
+                                   a.config.terminate, a.arrays.flush_subnormals)
         if self._multi:
             learnt = self._learn_streams(ms_tm1, rewards, infos) or learnt
         if learnt:
@@ -329,12 +344,39 @@ class HordePolicy:
             sel = (ms_tm1[idx, j] // vv) != (ms_t[idx, j] // vv)
             idx, j = idx[sel], j[sel]
         a = self.agent
+        # the visits: map by map, each map's streams in order (the fast loop's order); a
+        # (map, stream) learns when any of its learners does (they all see the same stream)
+        g = self._group_multi[idx]
+        on = np.zeros((self._maps_multi.size, c), dtype=np.bool_)
+        on[g, j] = True
+        um, uj = np.nonzero(on)  # row-major: map by map, streams in order
+        unit = np.full(on.shape, -1, dtype=np.int64)
+        unit[um, uj] = np.arange(um.size)
+        alpha = self._step_sizes(self._maps_multi[um], ms_tm1[self._first_multi[um], uj],
+                                 None, unit[g, j])
         learn_learners(a.q, self._m_base[idx], self._m_num_cells[idx], self._m_cell[idx],
                        np.ascontiguousarray(ms_tm1[idx, j]), self._a,
                        np.ascontiguousarray(ms_t[idx, j]), hit[idx, j].astype(np.float32),
-                       a.alpha32, a.gamma32, a.config.terminate,
+                       alpha, a.gamma32, a.config.terminate,
                        a.arrays.flush_subnormals)
         return True
+
+    def _step_sizes(self, maps, states, units, learner_unit):
+        """Count one visit per learning (map, stream) unit (maps, states: int64[U], in the
+        fast loop's order) and return the learners' step size: ``alpha32`` for the constant
+        schedule, else float32[L], learner i's unit's α (its unit ``learner_unit[i]``, an index
+        into the units, or, with a mask ``units`` over all units, into them before masking)."""
+        a = self.agent
+        out = np.zeros(maps.size, dtype=np.float32)
+        visit_step_sizes(a.counts, np.ascontiguousarray(maps), np.ascontiguousarray(states),
+                         self._a, a.schedule_code, a.alpha32, a.schedule_params, out)
+        if a.schedule_code == CONSTANT:
+            return a.alpha32
+        if units is not None:
+            full = np.zeros(units.size, dtype=np.float32)
+            full[units] = out
+            out = full
+        return out[learner_unit]
 
     @property
     def qtot(self) -> np.ndarray:

@@ -75,7 +75,7 @@ def _build_run_loop(salt):
     def run_loop(kp, player, creeps, game_rng, steps, brownian, agent_rng, q, mi, mf, scales,
                  epsilon, alpha, gamma, terminate, w, priorities, rate, swap, eois, eois_t,
                  reads_eois, st_tm1, kt_tm1, nst_tm1, st_t, kt_t, nst_t, es, ek, y, qtot,
-                 rewards, only_on_change):
+                 rewards, only_on_change, counts, schedule, sp):
         """Play ``steps`` decisions; returns (good, bad, resets, transitions, frames).
 
         kp: float64[9] game parameters; player: float64[4]; creeps: float64[C, 7]
@@ -90,7 +90,8 @@ def _build_run_loop(salt):
         and nst_*: int64[M] the maps' streams before (tm1) / after (t) the step;
         es, ek: int64[M, C]; y: float32[max K], qtot: float64[4] scratch;
         rewards: int8[steps] out; only_on_change: bool, the agent's
-        ``learn_on="cell_change"``.
+        ``learn_on="cell_change"``; counts: int64[M, 4 S] the maps' visit counts, schedule:
+        int the step-size schedule, sp: float64[3] its parameters (horde.learners.step_size).
         """
         salt  # cache key (horde._jit): recompile when a kernel inlined here changes
         good = 0
@@ -122,7 +123,8 @@ def _build_run_loop(salt):
                     # (a caught creep where it was caught: decide tracks it when the maps
                     # read EoIs), before any new deal (docs/method.md)
                     learn_from_body(q, mi, mf, player, eois_t, st_tm1, kt_tm1, a, st_t, kt_t,
-                                    nst_t, alpha, gamma, terminate, y, only_on_change)
+                                    nst_t, alpha, gamma, terminate, y, only_on_change, counts,
+                                    schedule, sp)
             if status != PLAY_ON:
                 resets += 1
                 deal_board(kp, player, creeps, game_rng)  # the paper restarts the board
@@ -195,6 +197,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         w, priorities, rate = np.zeros(2, dtype=np.float64), 0, 0.0
         reads_eois = False
         only_on_change = False
+        counts, schedule, sp = np.zeros((0, 4), dtype=np.int64), 0, np.zeros(3, dtype=np.float64)
     else:
         brownian = False
         q, mi, mf, scales = agent.q, agent.mi, agent.mf, agent.scales
@@ -206,6 +209,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         w, priorities, rate = agent.w, agent.priority_code, float(agent.config.priority_rate)
         reads_eois = agent.arrays.reads_eois
         only_on_change = agent.config.learn_on == "cell_change"
+        counts, schedule, sp = agent.counts, agent.schedule_code, agent.schedule_params
     swap = -1 if game_params.swap_rewards_at is None else int(game_params.swap_rewards_at)
     rewards = np.zeros(steps, dtype=np.int8)
 
@@ -213,9 +217,10 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
     rest = (brownian, agent.rng, q, mi, mf, scales, epsilon, alpha, gamma, terminate,
             w, priorities, rate, swap, eois, eois_t, reads_eois, st_tm1, kt_tm1, nst_tm1, st_t,
             kt_t, nst_t, es, ek, y, qtot)
-    run_loop(*args, 0, *rest, rewards, only_on_change)  # zero steps: loads / compiles, draws nothing
+    tail = (rewards, only_on_change, counts, schedule, sp)
+    run_loop(*args, 0, *rest, *tail)  # zero steps: loads / compiles, draws nothing
     t0 = time.perf_counter()
-    good, bad, resets, transitions, frames = run_loop(*args, steps, *rest, rewards, only_on_change)
+    good, bad, resets, transitions, frames = run_loop(*args, steps, *rest, *tail)
     seconds = time.perf_counter() - t0
     agent.steps += int(transitions)
     return RunResult(reward=rewards, good=int(good), bad=int(bad), resets=int(resets),

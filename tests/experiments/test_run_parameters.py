@@ -85,7 +85,10 @@ def _digest(game, agent, name):
     (dict(fps=50.0), {}),
     (dict(reward_win=5.0), {}),
     ({}, dict(learn_on="step")),
-], ids=["all-defaults", "frame_skip=1", "fps=50.0", "reward_win=5", "learn_on=step"])
+    ({}, dict(alpha_schedule="constant")),
+    ({}, dict(alpha_schedule="constant", alpha_min=0.05, alpha_power=0.9)),
+], ids=["all-defaults", "frame_skip=1", "fps=50.0", "reward_win=5", "learn_on=step",
+        "alpha_schedule=constant", "constant-ignores-its-parameters"])
 @pytest.mark.parametrize("name", ["N7", "N3+N7+N23", "brownian"])
 def test_every_default_keeps_todays_results(game, agent, name):
     assert _digest(game, agent, name) == TODAY[name]
@@ -107,6 +110,64 @@ def test_config_fields_set_toml_and_manifest(tmp_path):
     old["fps"] = 50
     assert config.diff_configs(old, config.PRESETS["multi-res"].to_dict()) == []
     assert config.diff_configs(old, cfg.to_dict())  # but not as another configuration
+
+
+# A non-default step-size schedule (docs/long-runs.md), with a map of several streams.
+VISITS = dict(alpha_schedule="visits", alpha=0.3, alpha_min=0.02, alpha_power=0.7)
+
+
+@pytest.mark.parametrize("name, extra", [("N3+N7v3", {}), ("N3+O7", {}),
+                                         ("N3+N7", dict(learn_on="cell_change"))])
+def test_three_doors_agree_under_the_visits_schedule(name, extra):
+    steps, seed = 3000, 6
+    cfg = AgentConfig(name=name, **VISITS, **extra)
+    fast = run(GameParams(), cfg, steps, seed, keep_agent=True)
+    rewards, _, _, agent = _gym_door({}, cfg, steps, seed)
+    assert np.array_equal(fast.reward, rewards)
+    assert np.array_equal(fast.agent.q, agent.q) and np.array_equal(fast.agent.counts, agent.counts)
+    penv = WaterWorldHordeEnv(maps=name)
+    policy = HordePolicy(penv, cfg, seed=seed)
+    trace = play(penv, policy, steps, seed=seed)
+    assert np.array_equal(trace, fast.reward.astype(np.float64))
+    assert np.array_equal(policy.agent.q, fast.agent.q)
+    assert np.array_equal(policy.agent.counts, fast.agent.counts)
+    # the schedule made a difference, and the counts are those of the updates made
+    const = run(GameParams(), AgentConfig(name=name, alpha=0.3, **extra), steps, seed,
+                keep_agent=True)
+    assert not np.array_equal(const.agent.q, fast.agent.q)
+    assert fast.agent.counts.max() > 10 and fast.reward.any()  # the step sizes decayed
+
+
+def test_schedule_fields_set_toml_and_manifest(tmp_path):
+    cfg = config.build_config("multi-res", set_items=["alpha_schedule=visits", "alpha_min=0.005",
+                                                      "alpha_power=0.75"])
+    ac = cfg.run_config("N7").agent_config()
+    assert (ac.alpha_schedule, ac.alpha_min, ac.alpha_power) == ("visits", 0.005, 0.75)
+    toml = tmp_path / "c.toml"
+    toml.write_text('alpha_schedule = "visits"\nalpha_min = 0.005\nalpha_power = 0.75\n')
+    assert config.build_config("multi-res", toml_path=toml) == cfg
+    assert config.from_dict(cfg.to_dict()) == cfg
+    # manifests written before the schedule existed read as the constant default: resumable
+    old = {k: v for k, v in config.PRESETS["multi-res"].to_dict().items()
+           if k not in ("alpha_schedule", "alpha_min", "alpha_power")}
+    assert config.diff_configs(old, config.PRESETS["multi-res"].to_dict()) == []
+    assert any(d.startswith("alpha_schedule") for d in config.diff_configs(old, cfg.to_dict()))
+    # the run parameters' defaults are the agent's
+    assert {k: getattr(config.RunParameters(), k) for k in VISITS if k != "alpha"} == {
+        k: getattr(AgentConfig(), k) for k in VISITS if k != "alpha"} | {"alpha_schedule": "constant"}
+    store.prepare_dir(tmp_path / "out", cfg)
+    assert store.manifest_config(tmp_path / "out") == cfg
+
+
+@pytest.mark.parametrize("item, words", [
+    ("alpha_power=0", r"alpha_power=0.0 must be in \(0, 1\]"),
+    ("alpha_schedule=visits,alpha_min=0.2", r"alpha_min=0.2 must be in \[0, alpha\] \(alpha=0.1\)"),
+    ("alpha_schedule=later", "alpha_schedule='later' must be one of constant, visits"),
+    ("alpha_min=-1", r"alpha_min=-1.0 must be in \[0, alpha\]"),
+])
+def test_bad_schedules_are_refused_by_the_config(item, words):
+    with pytest.raises(ValueError, match=words):
+        config.build_config("multi-res", set_items=item.split(","))
 
 
 @pytest.mark.parametrize("item, words", [
