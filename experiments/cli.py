@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "experiments.jobs.pettingzoo_demo",
     "experiments.jobs.sweep",
     "experiments.jobs.ablate",
+    "experiments.jobs.unlearning",
     "experiments.analysis.baseline_report",
 ]
 

@@ -193,6 +193,10 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run.
     "moving-rewards": ExperimentConfig(
         name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3", "mono-N7"), swap_rewards_at=75_000),
+    # Long runs (docs/long-runs.md): ten times the paper's budget, read per 150,000-step block.
+    "long": ExperimentConfig(
+        name="long", agents=("N7", "N10", "N3+N7+N23", "N7v3", "N7v3+N10v3", "N23v3"), runs=20,
+        steps=1_500_000),
 }
 # Presets that are a grid of experiments (experiments.jobs.moving_rewards runs them as a sweep):
 # every priorities mode, with the swap and without it (the control, same seeds). Learners of

@@ -575,8 +575,11 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
     paths = list(paths)
     dirs, skipped = find_results(paths)
     data = load_results(paths)
+    from experiments.analysis.blocks import block_report
+
     return {"agents": {n: agent_stats(a) for n, a in data.items()},
             "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
+            "blocks": block_report(data),  # runs of two blocks or more (experiments.analysis.blocks)
             "sources": {"read": [str(d) for d in dirs] + [f"{d} (moving-rewards sweep)"
                                                            for d in find_moving(paths)],
                         "skipped": skipped},
@@ -637,6 +640,10 @@ def to_markdown(report: dict[str, Any]) -> str:
         if sources["skipped"]:
             lines += ["Skipped: " + "; ".join(f"`{d}` ({why})" for d, why in sources["skipped"].items()) + "."]
         lines += [""]
+    from experiments.analysis.blocks import to_markdown as blocks_markdown
+
+    if report.get("blocks"):
+        lines += [blocks_markdown(report["blocks"])]
     for c in report["claims"]:
         size = f" ({c['size']})" if "size" in c else ""
         lines += [f"## Claim {c['claim']}: **{c['verdict']}**{size}", "", f"> {c['statement']}", "",

@@ -5,6 +5,8 @@
 - ``per_step``: experiment 2 — reward per time step averaged over runs,
   smoothed by a moving average whose window is written on the figure, plus the
   algebraic sum of the N3, N7 and N23 curves in grey when all three are there;
+- ``blocks``: runs of two 150,000-step blocks or more — reward per block, mean over
+  runs with a 95% interval (experiments.analysis.blocks);
 - ``discretization``: a dealt board with an N5 place-cell grid over the
   player's square, creeps coloured by kind, velocity arrows.
 
@@ -208,6 +210,36 @@ def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
     return _save(fig, out_dir, "discretization")
 
 
+def plot_blocks(data: dict, out_dir: Path, title: str = "") -> list[Path]:
+    """Long runs: each agent's reward per 150,000-step block, mean over runs with its 95%
+    t-interval as an error bar (experiments.analysis.blocks); agents with fewer than two
+    whole blocks are left out, and nothing is drawn when none has two."""
+    from experiments.analysis.blocks import BLOCK_STEPS, agent_blocks
+
+    rows = {n: agent_blocks(a.reward) for n, a in data.items()}
+    rows = {n: s for n, s in rows.items() if s is not None}
+    if not rows:
+        return []
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    for name, s in rows.items():
+        j = np.arange(1, len(s["blocks"]) + 1)
+        m = np.array([b["mean"] for b in s["blocks"]])
+        lo = np.array([b["low"] for b in s["blocks"]])
+        hi = np.array([b["high"] for b in s["blocks"]])
+        err = np.nan_to_num(np.vstack([m - lo, hi - m]))
+        ax.errorbar(j, m, yerr=err, marker="o", ms=3, capsize=2, lw=1.3, color=_COLOURS.get(name),
+                    label=f"{_label(name)} ({s['runs']} runs)")
+    ax.set_xlabel(f"block of {BLOCK_STEPS:,} time steps")
+    ax.set_ylabel(f"reward per block (mean over runs, 95% CI)")
+    ax.set_xticks(np.arange(1, max(len(s["blocks"]) for s in rows.values()) + 1))
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.set_title(title or f"Reward per {BLOCK_STEPS:,}-step block")
+    ax.grid(alpha=0.3)
+    fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
+    return _save(fig, out_dir, "blocks")
+
+
 SUMMARY_BLOCK = 1000
 """Steps per row of the summary CSV."""
 
@@ -254,10 +286,11 @@ def plot_dir(out: str | Path, window: int = DEFAULT_WINDOW, figures: str | Path 
     name = store.read_manifest(out)["config"].get("name", out.name)
     fig_dir = Path(figures) if figures else out / "figures"
     exp = {"single-res": "Experiment 1, single resolution", "multi-res": "Experiment 2, multiple resolutions",
-           "modalities": "NRES modalities"}
+           "modalities": "NRES modalities", "long": "Long runs"}
     prefix = exp.get(name, name)
     paths = plot_accumulated(data, fig_dir, f"{prefix}: accumulated reward (mean, 95% CI band)")
     paths += plot_per_step(data, fig_dir, window, f"{prefix}: reward per time step (mean over runs)")
+    paths += plot_blocks(data, fig_dir, f"{prefix}: reward per 150,000-step block")
     paths += plot_discretization(fig_dir)
     paths.append(write_summary_csv(data, fig_dir))
     return paths
@@ -287,7 +320,9 @@ def register(subparsers) -> None:
                     "accumulated reward over time, mean and 95% CI band over runs), OUT/figures/per_step."
                     "{png,pdf} (experiment 2: reward per time step averaged over runs, moving average, with "
                     "the algebraic sum N3 + N7 + N23 in grey), OUT/figures/discretization.{png,pdf} (a "
-                    "board with an N5 grid) and OUT/figures/summary_per_1000_steps.csv (each agent's "
+                    "board with an N5 grid), OUT/figures/blocks.{png,pdf} (runs of 300,000 steps "
+                    "or more: reward per 150,000-step block, mean and 95% CI) "
+                    "and OUT/figures/summary_per_1000_steps.csv (each agent's "
                     "mean reward per step per 1,000 steps, with its standard error over runs). "
                     "Reads saved runs only.")
     p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
