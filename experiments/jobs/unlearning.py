@@ -7,12 +7,14 @@ checks) and records per block of ``block`` steps:
 
 - behaviour: the reward; how often the greedy thrust differs from the previous
   step's (``flips``); the steps the body ends at a wall or in a corner of its square
-  (``wall``, ``corner``); its mean speed (pixels/s); how often its cell in the first
-  map changes;
+  (``wall``, ``corner``); of the decisions taken at a wall (``at_wall``), the share
+  whose thrust pushes into it (``into_wall``); its mean speed (pixels/s); how often
+  its cell in the first map changes;
 - the arbiter: the gap between the best and the second-best ``Q_tot`` (``gap``),
   relative to the largest |Q_tot| of the step (``rel_gap``, 0 when all are 0), and
   exact ties;
-- the learners' TD errors ``δ_k = y_k − Q_k(s, a)`` at each update, before it: mean
+- the learners' TD errors ``δ_k = y_k − Q_k(s, a)`` at each transition, before its
+  update (also when ``learn_on=cell_change`` lets it teach nothing): mean
   and mean |δ| over all learners of all maps, of the learner whose cell was entered
   (c = 1), and of the learners the arbiter reads (the creeps' cells, ``eoi``);
 - the tables at the block's end: mean value over all entries and over the entries
@@ -53,7 +55,7 @@ from horde.maps import KERNEL_MODULES, MI_K, MI_QOFF, observe_streams
 BLOCK = 150_000
 STEP_STATS = ("reward", "flips", "wall", "corner", "speed", "cell_changes", "gap", "rel_gap",
               "ties", "td_abs", "td", "td_entered_abs", "td_entered", "td_eoi_abs", "td_eoi",
-              "transitions", "good", "bad")
+              "transitions", "good", "bad", "at_wall", "into_wall")
 """The per-step sums kept per block (means are sums / steps or / transitions)."""
 _S = {k: i for i, k in enumerate(STEP_STATS)}
 
@@ -63,9 +65,9 @@ def _build_loop(salt):
     def diag_loop(kp, player, creeps, game_rng, t0, steps, block, agent_rng, q, mi, mf, scales,
                   epsilon, alpha, gamma, terminate, eois, eois_t, st_tm1, kt_tm1, nst_tm1, st_t,
                   kt_t, nst_t, es, ek, y, qtot, rewards, counts, schedule, sp, prev_a, stats,
-                  ex, ey):
+                  ex, ey, only_on_change):
         """Steps t0 .. t0 + steps - 1 of the fast loop (experiments.jobs.run.run_loop for a
-        neoRL agent with static priorities, learn_on=step, no swap), adding the per-step
+        neoRL agent with static priorities and no swap), adding the per-step
         statistics of step t into ``stats[t // block]`` (float64[B, len(STEP_STATS)]).
         prev_a: int64[1] the previous decision's thrust (-1 before the first). Returns
         the transitions learnt."""
@@ -98,6 +100,12 @@ def _build_loop(salt):
             if prev_a[0] >= 0 and a != prev_a[0]:
                 stats[b, 1] += 1.0
             prev_a[0] = a
+            # at a wall when deciding: does the thrust push into it? (0 up, 1 left, 2 right, 3 down)
+            wx0, wx1, wy0, wy1 = player[0] <= 0.0, player[0] >= ex, player[1] <= 0.0, player[1] >= ey
+            if wx0 or wx1 or wy0 or wy1:
+                stats[b, 18] += 1.0
+                if (a == 1 and wx0) or (a == 2 and wx1) or (a == 0 and wy0) or (a == 3 and wy1):
+                    stats[b, 19] += 1.0
             reward, g, bd, status, f = decide(kp, player, creeps, a, game_rng, eois_t, False)
             if status != DEAD_BOARD:
                 transitions += 1
@@ -156,7 +164,7 @@ def _build_loop(salt):
                 stats[b, 13] += a_eoi / n_eoi
                 stats[b, 14] += s_eoi / n_eoi
                 learn_streams(q, mi, st_tm1, kt_tm1, a, st_t, kt_t, nst_t, alpha, gamma,
-                              terminate, y, False, counts, schedule, sp)
+                              terminate, y, only_on_change, counts, schedule, sp)
             if status != PLAY_ON:
                 deal_board(kp, player, creeps, game_rng)
             rewards[t] = np.int8(reward)
@@ -176,8 +184,8 @@ def _check(agent: NeoRLAgent, game_params: GameParams) -> None:
     c = agent.config
     if any(sp.prefix != "N" for sp in agent.specs):
         raise ValueError(f"diagnose reads place maps (N<n>, N<n>v<V>) only, not {c.name}")
-    if c.learn_on != "step" or c.priorities != "static" or game_params.swap_rewards_at is not None:
-        raise ValueError("diagnose runs learn_on=step, static priorities and no swap only")
+    if c.priorities != "static" or game_params.swap_rewards_at is not None:
+        raise ValueError("diagnose runs static priorities and no swap only")
     if (game_params.reward_good, game_params.reward_bad) != (1.0, -1.0):
         raise ValueError("diagnose weighs the creeps +1 / -1: keep the game's rewards")
 
@@ -255,7 +263,8 @@ def diagnose(game_params: GameParams, agent_config: AgentConfig, steps: int, see
                       a.rng, a.q, a.mi, a.mf, a.scales, float(a.config.epsilon), alpha,
                       a.gamma32, a.config.terminate, eois, eois_t, a._st, a._kt, a._nst,
                       a._st_t, a._kt_t, a._nst_t, a._es, a._ek, a._y, qtot, rewards, a.counts,
-                      schedule, a.schedule_params, prev_a, stats, float(ex), float(ey))
+                      schedule, a.schedule_params, prev_a, stats, float(ex), float(ey),
+                      a.config.learn_on == "cell_change")
         a.steps += int(n)
         ts = table_stats(a, q_prev, c_prev)
         tables[b] = [ts[k] for k in TABLE_STATS]
@@ -276,7 +285,9 @@ def per_block(d: dict, block: int = BLOCK) -> dict[str, np.ndarray]:
     for k, i in _S.items():
         if k in ("reward", "good", "bad", "transitions"):
             out[k] = s[:, i].copy()
-        elif k in ("flips", "gap", "rel_gap", "ties"):
+        elif k == "into_wall":
+            out[k] = s[:, i] / np.maximum(s[:, _S["at_wall"]], 1.0)
+        elif k in ("flips", "gap", "rel_gap", "ties", "at_wall"):
             out[k] = s[:, i] / block
         else:
             out[k] = s[:, i] / tr
@@ -306,9 +317,12 @@ def load_diagnostics(out: str | Path, agent: str) -> list[dict[str, np.ndarray]]
     for p in sorted((Path(out) / agent).glob("run_*.diag.npz"),
                     key=lambda p: int(p.name.split("_")[1].split(".")[0])):
         with np.load(p, allow_pickle=False) as z:
-            if tuple(z["step_stats"]) != STEP_STATS or tuple(z["table_stats"]) != TABLE_STATS:
+            names, tnames = list(z["step_stats"]), list(z["table_stats"])
+            if tnames != list(TABLE_STATS) or names != list(STEP_STATS[:len(names)]):
                 raise ValueError(f"{p}: written by another version of diagnose")
-            runs.append(per_block({"steps": z["steps"], "tables": z["tables"]}))
+            steps = np.full((z["steps"].shape[0], len(STEP_STATS)), np.nan)
+            steps[:, :len(names)] = z["steps"]  # files before a statistic existed: nan
+            runs.append(per_block({"steps": steps, "tables": z["tables"]}))
     if not runs:
         raise ValueError(f"no diagnosed runs of {agent!r} in {out}")
     return runs
@@ -322,7 +336,15 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     if args.figure:
         from experiments.views.unlearning_figure import plot_diagnostics
 
-        for p in plot_diagnostics(out, args.figure_agents):
+        series = None
+        if args.series:
+            series = []
+            for item in args.series:
+                parts = item.split(":", 2)
+                if len(parts) != 3 or not all(parts):
+                    raise ValueError(f"--series {item!r}: expected DIR:AGENT:LABEL")
+                series.append((parts[2], parts[0], parts[1]))
+        for p in plot_diagnostics(out, args.figure_agents, series, args.figure_out, args.title):
             print(p)
         return 0
     cfg = config.build_config("long", set_items=args.set)
@@ -368,4 +390,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, help="results directory")
     p.add_argument("--figure", action="store_true", help="draw the figure of OUT instead of running")
     p.add_argument("--figure-agents", metavar="A,B", help="agents of the figure (default: all in OUT)")
+    p.add_argument("--series", action="append", metavar="DIR:AGENT:LABEL",
+                   help="with --figure: a curve from another diagnosed directory (repeatable)")
+    p.add_argument("--figure-out", metavar="STEM", help="with --figure: file stem (default OUT/figures/diagnose)")
+    p.add_argument("--title", default="", help="with --figure: a title")
     p.set_defaults(func=cmd_diagnose)
