@@ -25,6 +25,7 @@ COMMAND_MODULES = [
     "experiments.jobs.ablate",
     "experiments.jobs.unlearning",
     "experiments.analysis.baseline_report",
+    "experiments.analysis.blocks",
 ]
 
 

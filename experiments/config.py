@@ -43,7 +43,7 @@ GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_ba
                "reward_win", "noop", "frame_skip", "swap_rewards_at")
 AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
                 "object_vector_weight", "priorities", "priority_rate", "alpha_schedule",
-                "alpha_min", "alpha_power")
+                "alpha_min", "alpha_power", "alpha_delay")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
 ALPHA_SCHEDULES = ("constant", "visits")  # horde.learners.SCHEDULES
@@ -98,11 +98,13 @@ class RunParameters:
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
     alpha_schedule: str = "constant"
-    """Step size of each update: ``constant`` (alpha) or ``visits`` (max(alpha_min, alpha * n^-alpha_power), n the updates of that state and thrust in that map so far, this one included; docs/long-runs.md)."""
+    """Step size of each update: ``constant`` (alpha) or ``visits`` (max(alpha_min, alpha * (1 + (n - 1) / alpha_delay)^-alpha_power), n the updates of that state and thrust in that map so far, this one included; docs/long-runs.md)."""
     alpha_min: float = 0.01
     """Floor of the ``visits`` schedule's step size, in [0, alpha]; ignored by ``constant``."""
     alpha_power: float = 0.5
     """Exponent of the ``visits`` schedule, in (0, 1]; ignored by ``constant``."""
+    alpha_delay: float = 1.0
+    """n0 of the ``visits`` schedule, >= 1: the updates of a (state, thrust) over which its step size stays near alpha before it decays; ignored by ``constant``."""
     mono: MonoParams = MonoParams()
     """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""
     dqn: DQNParams = DQNParams()
@@ -534,6 +536,8 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
          f"must be one of {', '.join(ALPHA_SCHEDULES)}"),
         ("alpha_power", 0.0 < cfg.alpha_power <= 1.0, "must be in (0, 1]"),
         ("alpha_min", 0.0 <= cfg.alpha_min <= 1.0, "must be in [0, alpha]"),
+        ("alpha_delay", math.isfinite(cfg.alpha_delay) and cfg.alpha_delay >= 1.0,
+         "must be a number >= 1 (updates)"),
         ("alpha_min", cfg.alpha_schedule == "constant" or cfg.alpha_min <= cfg.alpha,
          f"must be in [0, alpha] (alpha={cfg.alpha!r}): the floor of the step size"),
     ]

@@ -38,6 +38,8 @@ ALPHA_MIN = 0.01
 """Default floor of the ``visits`` step-size schedule (docs/long-runs.md)."""
 ALPHA_POWER = 0.5
 """Default exponent of the ``visits`` step-size schedule (docs/long-runs.md)."""
+ALPHA_DELAY = 1.0
+"""Default n₀ of the ``visits`` step-size schedule (docs/long-runs.md)."""
 
 
 class LearnOn(str, enum.Enum):
@@ -112,12 +114,16 @@ class AgentConfig:
     """LMS rate of ``learned`` priorities, in (0, 1] (unused otherwise)."""
     alpha_schedule: str = "constant"
     """Step size of each update: ``constant`` (α, every update) or ``visits``
-    (``max(alpha_min, α · n^−alpha_power)``, n the number of updates of that (state, thrust)
-    in that map so far, this one included; horde.learners.step_size)."""
+    (``max(alpha_min, α · (1 + (n − 1) / alpha_delay)^−alpha_power)``, n the number of updates
+    of that (state, thrust) in that map so far, this one included; with alpha_delay = 1 it is
+    ``max(alpha_min, α · n^−alpha_power)``; horde.learners.step_size)."""
     alpha_min: float = ALPHA_MIN
     """Floor of the ``visits`` schedule's step size, in [0, alpha] (unused by ``constant``)."""
     alpha_power: float = ALPHA_POWER
     """Exponent of the ``visits`` schedule, in (0, 1] (unused by ``constant``)."""
+    alpha_delay: float = ALPHA_DELAY
+    """n₀ of the ``visits`` schedule, >= 1: the updates of a pair over which its α stays near α
+    before it decays (1: from the second update on; unused by ``constant``)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -168,6 +174,7 @@ class AgentConfig:
         object.__setattr__(self, "alpha_power",
                            _real("alpha_power", self.alpha_power, 0.0, 1.0, lo_open=True))
         object.__setattr__(self, "alpha_min", _real("alpha_min", self.alpha_min, 0.0, 1.0))
+        object.__setattr__(self, "alpha_delay", _real("alpha_delay", self.alpha_delay, 1.0, 1e12))
         if self.alpha_schedule != "constant" and self.alpha_min > self.alpha:
             raise ValueError(f"AgentConfig.alpha_min={self.alpha_min!r} is above "
                              f"alpha={self.alpha!r}: the {self.alpha_schedule} schedule's floor "
@@ -275,7 +282,8 @@ class NeoRLAgent:
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
                  learn_on="step", radius=None, object_vector_weight=1.0,
                  priorities="static", priority_rate=PRIORITY_RATE, alpha_schedule="constant",
-                 alpha_min=ALPHA_MIN, alpha_power=ALPHA_POWER, counts: np.ndarray | None = None):
+                 alpha_min=ALPHA_MIN, alpha_power=ALPHA_POWER, alpha_delay=ALPHA_DELAY,
+                 counts: np.ndarray | None = None):
         self.mapset = MapSet(resolutions, _board_extent(extent))
         self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
@@ -283,7 +291,7 @@ class NeoRLAgent:
                                   object_vector_weight=object_vector_weight,
                                   priorities=priorities, priority_rate=priority_rate,
                                   alpha_schedule=alpha_schedule, alpha_min=alpha_min,
-                                  alpha_power=alpha_power)
+                                  alpha_power=alpha_power, alpha_delay=alpha_delay)
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -319,7 +327,7 @@ class NeoRLAgent:
         self.alpha32 = np.float32(self.config.alpha)
         self.schedule_code = schedule_code(self.config.alpha_schedule)
         self.schedule_params = schedule_params(self.config.alpha, self.config.alpha_min,
-                                               self.config.alpha_power)
+                                               self.config.alpha_power, self.config.alpha_delay)
         shape = learners.visit_counts(self.specs).shape
         if counts is None:
             self.counts = np.zeros(shape, dtype=np.int64)
@@ -667,7 +675,7 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
 def schedule_kwargs(config: AgentConfig) -> dict:
     """The step-size schedule's keyword arguments of NeoRLAgent, from a config."""
     return {"alpha_schedule": config.alpha_schedule, "alpha_min": config.alpha_min,
-            "alpha_power": config.alpha_power}
+            "alpha_power": config.alpha_power, "alpha_delay": config.alpha_delay}
 
 
 def initial_priorities(config: AgentConfig, params=None) -> tuple[float, float]:

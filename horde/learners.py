@@ -167,9 +167,10 @@ def visit_counts(maps) -> np.ndarray:
                     dtype=np.int64)
 
 
-def schedule_params(alpha, alpha_min, alpha_power) -> np.ndarray:
-    """float64[3] (α₀, alpha_min, alpha_power): what the kernels read of a schedule."""
-    return np.array([float(alpha), float(alpha_min), float(alpha_power)], dtype=np.float64)
+def schedule_params(alpha, alpha_min, alpha_power, alpha_delay=1.0) -> np.ndarray:
+    """float64[4] (α₀, alpha_min, alpha_power, alpha_delay): what the kernels read of a schedule."""
+    return np.array([float(alpha), float(alpha_min), float(alpha_power), float(alpha_delay)],
+                    dtype=np.float64)
 
 
 @njit(cache=True, inline="always")
@@ -177,12 +178,14 @@ def step_size(schedule, alpha, sp, n):
     """The step size (float32) of an update that is the n-th (n >= 1) of its (s, a) in its map.
 
     schedule: CONSTANT (``alpha``, the float32 α itself) or VISITS
-    (``max(alpha_min, α₀ · n^−alpha_power)`` evaluated in float64, then rounded to float32);
-    sp: float64[3] = (α₀, alpha_min, alpha_power) (:func:`schedule_params`).
+    (``max(alpha_min, α₀ · (1 + (n − 1) / n₀)^−alpha_power)`` evaluated in float64, then
+    rounded to float32; n₀ = alpha_delay, the updates over which α stays near α₀ before it
+    decays; with n₀ = 1 it is ``max(alpha_min, α₀ · n^−alpha_power)``);
+    sp: float64[4] = (α₀, alpha_min, alpha_power, n₀) (:func:`schedule_params`).
     """
     if schedule == CONSTANT:
         return alpha
-    v = sp[0] * float(n) ** -sp[2]
+    v = sp[0] * (1.0 + (float(n) - 1.0) / sp[3]) ** -sp[2]
     if v < sp[1]:
         v = sp[1]
     return np.float32(v)

@@ -148,3 +148,172 @@ def to_markdown(rep: Mapping[str, Any]) -> str:
         lines += ["", "Left out (shorter than a block): " + ", ".join(
             f"{n} the last {t:,} steps" for n, t in tails.items()) + "."]
     return "\n".join(lines + [""])
+
+
+# --------------------------------------------------------------------------- the long-run goal
+ORACLE_SHARE = 0.5
+"""Goal (b): the tenth block earns at least this share of the oracle's 150,000-step reward."""
+
+
+def _unpaired_bootstrap(stat, a: np.ndarray, b: np.ndarray, draws: int = BOOTSTRAP_DRAWS,
+                        seed: int = BOOTSTRAP_SEED) -> tuple[float, float, float]:
+    """(stat(a, b), low, high): a and b resampled independently (different runs' boards)."""
+    est = float(stat(a, b))
+    if a.shape[0] < 2 or b.shape[0] < 2:
+        return est, math.nan, math.nan
+    rng = np.random.Generator(np.random.PCG64(seed))
+    vals = np.array([stat(a[rng.integers(0, a.shape[0], a.shape[0])],
+                          b[rng.integers(0, b.shape[0], b.shape[0])]) for _ in range(draws)])
+    lo, hi = np.quantile(vals[np.isfinite(vals)], [0.025, 0.975])
+    return est, float(lo), float(hi)
+
+
+def long_run_goal(candidate: np.ndarray, constant: np.ndarray, oracle: np.ndarray,
+                  paired: bool, block: int = BLOCK_STEPS) -> dict[str, Any]:
+    """The three parts of the long-run goal for one candidate agent, each with its verdict.
+
+    candidate: int8[R, T] with T >= 10 blocks; constant: int8[R', >= block] the best
+    constant-α agent's runs (its first block is the bar); oracle: int8[R'', >= block] the
+    oracle's runs (its first ``block`` steps are its 150,000-step reward). paired: the
+    candidate and the constant agent share their runs' seeds (the same agent name under
+    the same experiment seed), so their first blocks are compared run by run.
+    (a) never unlearns (:func:`agent_blocks`); (b) mean block 10 / mean oracle >= 0.5,
+    bootstrap ratio interval (independent samples); (c) first block minus the constant
+    agent's >= 0 ("loses nothing"), bootstrap difference interval (paired by run when
+    ``paired``); each met when its interval's lower end clears the bar.
+    """
+    cb = block_rewards(candidate, block)
+    if cb.shape[1] < 10:
+        raise ValueError(f"the goal reads ten blocks of {block:,} steps; the runs hold {cb.shape[1]}")
+    nu = agent_blocks(candidate, block)["never_unlearns"]
+    o = block_rewards(oracle, block)[:, 0]
+    r = _unpaired_bootstrap(lambda a, b: a.mean() / b.mean(), cb[:, 9], o)
+    k = block_rewards(constant, block)[:, 0]
+    if paired:
+        if k.shape[0] != cb.shape[0]:
+            raise ValueError("paired first blocks need as many runs of both agents")
+        d = _bootstrap_rows(lambda x: (x[:, 0] - x[:, 1]).mean(), np.stack([cb[:, 0], k], axis=1))
+    else:
+        d = _unpaired_bootstrap(lambda a, b: a.mean() - b.mean(), cb[:, 0], k)
+    parts = {"never_unlearns": {"verdict": nu["verdict"], "tests": nu["tests"]},
+             "tenth_block_vs_oracle": {"estimate": r[0], "ci95": [r[1], r[2]],
+                                       "verdict": verdict(r[1], r[2], ORACLE_SHARE),
+                                       "block10_mean": float(cb[:, 9].mean()),
+                                       "oracle_mean": float(o.mean())},
+             "first_block_vs_constant": {"estimate": d[0], "ci95": [d[1], d[2]],
+                                         "verdict": verdict(d[1], d[2], 0.0), "paired": paired,
+                                         "first_block_mean": float(cb[:, 0].mean()),
+                                         "constant_mean": float(k.mean())}}
+    parts["verdict"] = combine(p["verdict"] for p in parts.values() if isinstance(p, dict))
+    return parts
+
+
+# --------------------------------------------------------------------------- horde blocks
+def _results(path):
+    """(label, AgentData by name) for a results directory, or one per point of a sweep."""
+    from pathlib import Path
+
+    from experiments.analysis.report import load_results
+
+    p = Path(path)
+    if (p / "sweep.json").is_file() and not (p / "manifest.json").is_file():
+        return [(f"{p.name}/{d.name}", load_results([d])) for d in sorted(p.iterdir())
+                if (d / "manifest.json").is_file()]
+    return [(p.name, load_results([p]))]
+
+
+def compact_rows(paths, agents=None, block: int = BLOCK_STEPS) -> list[dict[str, Any]]:
+    """One row per (results directory or sweep point, agent) whose runs hold two blocks or more."""
+    rows = []
+    for path in paths:
+        for label, data in _results(path):
+            for name, a in data.items():
+                if agents and name not in agents:
+                    continue
+                s = agent_blocks(a.reward, block)
+                if s is not None:
+                    rows.append({"source": label, "agent": name, **s})
+    return rows
+
+
+def compact_markdown(rows) -> str:
+    """The rows of :func:`compact_rows` as one markdown table (blocks 1, 2, 5 and the last)."""
+    lines = ["| setting | agent | runs | block 1 | 2 | 5 | last | best earlier | last − best [95% CI] "
+             "| never unlearns |", "|---|---|---:|---:|---:|---:|---:|---:|---|---|"]
+    for r in rows:
+        b = [x["mean"] for x in r["blocks"]]
+        pick = [b[0], b[1] if len(b) > 1 else math.nan, b[4] if len(b) > 4 else math.nan, b[-1]]
+        lvb = r["last_vs_best"]
+        lines.append(f"| {r['source']} | {r['agent']} | {r['runs']} | "
+                     + " | ".join(_n(v) for v in pick)
+                     + f" | {_n(b[r['best_earlier_block'] - 1])} (block {r['best_earlier_block']}) | "
+                       f"{_n(lvb['estimate'])} [{_n(lvb['ci95'][0])}, {_n(lvb['ci95'][1])}] | "
+                       f"{r['never_unlearns']['verdict']} |")
+    return "\n".join(lines)
+
+
+def _agent_at(spec: str):
+    """``DIR:AGENT`` -> that agent's int8[R, T] rewards and the experiment seed of DIR."""
+    from experiments import store
+
+    d, sep, agent = spec.rpartition(":")
+    if not sep or not d or not agent:
+        raise ValueError(f"{spec!r}: expected DIR:AGENT")
+    seed = store.read_manifest(d)["config"].get("seed", 0)
+    return store.load_agent(d, agent)["reward"], agent, int(seed)
+
+
+def goal_markdown(g: Mapping[str, Any], names: Mapping[str, str]) -> str:
+    """The goal's three rows and its verdict, as markdown."""
+    t, f = g["tenth_block_vs_oracle"], g["first_block_vs_constant"]
+    nu = g["never_unlearns"]
+    worst = min(nu["tests"], key=lambda x: x["estimate"])
+    return "\n".join([
+        f"Goal for {names['candidate']} (against {names['constant']} and {names['oracle']}): "
+        f"**{g['verdict']}**", "",
+        "| part | estimate | 95% CI | bar | verdict |", "|---|---:|---|---:|---|",
+        f"| every block >= {KEEP_FRACTION:.0%} of its best earlier block (worst: block "
+        f"{worst['block']}, block − {KEEP_FRACTION:.2f} × best earlier) | {_n(worst['estimate'])} | "
+        f"[{_n(worst['ci95'][0])}, {_n(worst['ci95'][1])}] | 0 | {nu['verdict']} |",
+        f"| block 10 ({t['block10_mean']:,.0f}) / oracle's 150,000 steps ({t['oracle_mean']:,.0f}) | "
+        f"{t['estimate']:.3f} | [{t['ci95'][0]:.3f}, {t['ci95'][1]:.3f}] | {ORACLE_SHARE} | {t['verdict']} |",
+        f"| block 1 ({f['first_block_mean']:,.0f}) − {names['constant']}'s block 1 "
+        f"({f['constant_mean']:,.0f}){', paired by run' if f['paired'] else ''} | {_n(f['estimate'])} | "
+        f"[{_n(f['ci95'][0])}, {_n(f['ci95'][1])}] | 0 | {f['verdict']} |", ""])
+
+
+def cmd_blocks(args) -> int:
+    import sys
+
+    if args.goal:
+        cand, cname, cseed = _agent_at(args.goal)
+        if not (args.constant and args.oracle):
+            raise ValueError("--goal needs --constant DIR:AGENT and --oracle DIR:AGENT")
+        const, kname, kseed = _agent_at(args.constant)
+        orc, oname, _ = _agent_at(args.oracle)
+        g = long_run_goal(cand, const, orc, paired=(cname == kname and cseed == kseed
+                                                    and cand.shape[0] == const.shape[0]))
+        sys.stdout.write(goal_markdown(g, {"candidate": args.goal, "constant": args.constant,
+                                           "oracle": args.oracle}) + "\n")
+        return 0
+    if not args.out:
+        raise ValueError("name at least one results directory (or sweep), or use --goal")
+    agents = set(args.agents.split(",")) if args.agents else None
+    sys.stdout.write(compact_markdown(compact_rows(args.out, agents)) + "\n")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "blocks", help="reward per 150,000-step block of long runs, across directories and sweeps",
+        description="One row per results directory (or sweep point) and agent: the mean reward of "
+                    "blocks 1, 2, 5 and the last, the last block minus the best earlier one (run-"
+                    "paired bootstrap 95% CI) and whether the agent never unlearns (every block >= "
+                    "95% of its best earlier block, each by its own CI). With --goal: the long-run "
+                    "goal for one agent (docs/long-runs.md).")
+    p.add_argument("out", nargs="*", metavar="OUT", help="results directories or sweeps")
+    p.add_argument("--agents", metavar="A,B", help="only these agents")
+    p.add_argument("--goal", metavar="DIR:AGENT", help="the candidate agent of the goal")
+    p.add_argument("--constant", metavar="DIR:AGENT", help="the best constant-alpha agent (its block 1 is the bar)")
+    p.add_argument("--oracle", metavar="DIR:AGENT", help="the oracle's 150,000-step runs")
+    p.set_defaults(func=cmd_blocks)

@@ -197,7 +197,7 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
         w, priorities, rate = np.zeros(2, dtype=np.float64), 0, 0.0
         reads_eois = False
         only_on_change = False
-        counts, schedule, sp = np.zeros((0, 4), dtype=np.int64), 0, np.zeros(3, dtype=np.float64)
+        counts, schedule, sp = np.zeros((0, 4), dtype=np.int64), 0, np.zeros(4, dtype=np.float64)
     else:
         brownian = False
         q, mi, mf, scales = agent.q, agent.mi, agent.mf, agent.scales

@@ -113,7 +113,7 @@ def test_config_fields_set_toml_and_manifest(tmp_path):
 
 
 # A non-default step-size schedule (docs/long-runs.md), with a map of several streams.
-VISITS = dict(alpha_schedule="visits", alpha=0.3, alpha_min=0.02, alpha_power=0.7)
+VISITS = dict(alpha_schedule="visits", alpha=0.3, alpha_min=0.02, alpha_power=0.7, alpha_delay=5.0)
 
 
 @pytest.mark.parametrize("name, extra", [("N3+N7v3", {}), ("N3+O7", {}),
@@ -140,16 +140,18 @@ def test_three_doors_agree_under_the_visits_schedule(name, extra):
 
 def test_schedule_fields_set_toml_and_manifest(tmp_path):
     cfg = config.build_config("multi-res", set_items=["alpha_schedule=visits", "alpha_min=0.005",
-                                                      "alpha_power=0.75"])
+                                                      "alpha_power=0.75", "alpha_delay=40"])
     ac = cfg.run_config("N7").agent_config()
-    assert (ac.alpha_schedule, ac.alpha_min, ac.alpha_power) == ("visits", 0.005, 0.75)
+    assert (ac.alpha_schedule, ac.alpha_min, ac.alpha_power, ac.alpha_delay) == (
+        "visits", 0.005, 0.75, 40.0)
     toml = tmp_path / "c.toml"
-    toml.write_text('alpha_schedule = "visits"\nalpha_min = 0.005\nalpha_power = 0.75\n')
+    toml.write_text('alpha_schedule = "visits"\nalpha_min = 0.005\nalpha_power = 0.75\n'
+                    'alpha_delay = 40\n')
     assert config.build_config("multi-res", toml_path=toml) == cfg
     assert config.from_dict(cfg.to_dict()) == cfg
     # manifests written before the schedule existed read as the constant default: resumable
     old = {k: v for k, v in config.PRESETS["multi-res"].to_dict().items()
-           if k not in ("alpha_schedule", "alpha_min", "alpha_power")}
+           if k not in ("alpha_schedule", "alpha_min", "alpha_power", "alpha_delay")}
     assert config.diff_configs(old, config.PRESETS["multi-res"].to_dict()) == []
     assert any(d.startswith("alpha_schedule") for d in config.diff_configs(old, cfg.to_dict()))
     # the run parameters' defaults are the agent's
@@ -164,6 +166,7 @@ def test_schedule_fields_set_toml_and_manifest(tmp_path):
     ("alpha_schedule=visits,alpha_min=0.2", r"alpha_min=0.2 must be in \[0, alpha\] \(alpha=0.1\)"),
     ("alpha_schedule=later", "alpha_schedule='later' must be one of constant, visits"),
     ("alpha_min=-1", r"alpha_min=-1.0 must be in \[0, alpha\]"),
+    ("alpha_delay=0", "alpha_delay=0.0 must be a number >= 1"),
 ])
 def test_bad_schedules_are_refused_by_the_config(item, words):
     with pytest.raises(ValueError, match=words):

@@ -15,11 +15,13 @@ from horde.learners import (CONSTANT, VISITS, allocate_tables, learn_streams, sc
 from horde.maps import Board, MapArrays
 
 
-def reference_alpha(schedule, alpha, alpha_min, alpha_power, n):
+def reference_alpha(schedule, alpha, alpha_min, alpha_power, n, alpha_delay=1.0):
     """The schedules as written in the docs, in plain Python floats, rounded to float32."""
     if schedule == "constant":
         return np.float32(alpha)
-    return np.float32(max(alpha_min, alpha * n ** -alpha_power))
+    if alpha_delay == 1.0:
+        return np.float32(max(alpha_min, alpha * n ** -alpha_power))
+    return np.float32(max(alpha_min, alpha * (1 + (n - 1) / alpha_delay) ** -alpha_power))
 
 
 class ScalarVisitLearner:
@@ -50,6 +52,13 @@ def test_step_size_against_the_scalar_formula(alpha, alpha_min, alpha_power):
         assert got == reference_alpha("visits", alpha, alpha_min, alpha_power, n), n
         assert step_size(CONSTANT, a32, sp, n) == a32
     assert step_size(VISITS, a32, sp, 1) == a32  # the first update of a pair takes α itself
+    for delay in (2.0, 30.0, 1000.0):
+        sd = schedule_params(alpha, alpha_min, alpha_power, delay)
+        for n in [1, 2, 29, 30, 31, 1000, 10 ** 6]:
+            assert step_size(VISITS, a32, sd, n) == reference_alpha(
+                "visits", alpha, alpha_min, alpha_power, n, delay), (delay, n)
+        # the delay keeps α near α₀ for n << n₀: (1 + 1/n₀)^-p at n = 2
+        assert step_size(VISITS, a32, sd, 2) >= step_size(VISITS, a32, sp, 2)
     # the floor: α₀ n^-p falls below alpha_min at n > (α₀ / alpha_min)^(1/p)
     if alpha_min > 0:
         n_floor = math.ceil((alpha / alpha_min) ** (1 / alpha_power)) + 1
@@ -171,7 +180,7 @@ def test_old_checkpoints_load_as_constant_with_zero_counts(tmp_path):
     with np.load(p, allow_pickle=False) as z:
         meta, tables = json.loads(str(z["metadata"])), z["tables"]
     meta["format_version"] = 2
-    for k in ("alpha_schedule", "alpha_min", "alpha_power"):
+    for k in ("alpha_schedule", "alpha_min", "alpha_power", "alpha_delay"):
         del meta["agent"][k]
     del meta["counts_crc32"]
     old = tmp_path / "old.npz"
@@ -201,6 +210,7 @@ def test_old_checkpoints_load_as_constant_with_zero_counts(tmp_path):
     (dict(alpha_power=1.5), "alpha_power=1.5 out of range"),
     (dict(alpha_schedule="visits", alpha=0.1, alpha_min=0.2), "alpha_min=0.2 is above alpha=0.1"),
     (dict(alpha_min=-0.1), "alpha_min=-0.1 out of range"),
+    (dict(alpha_delay=0.5), r"alpha_delay=0.5 out of range \[1.0, "),
     (dict(alpha_schedule="sometimes"), "alpha_schedule='sometimes': must be one of 'constant', 'visits'"),
 ])
 def test_bad_schedules_are_refused_by_the_agent_config(kwargs, words):
@@ -211,5 +221,5 @@ def test_bad_schedules_are_refused_by_the_agent_config(kwargs, words):
 def test_make_agent_takes_the_schedule():
     a = make_agent(AgentConfig("N7", alpha_schedule="visits", alpha=0.2, alpha_min=0.03,
                                alpha_power=0.4))
-    assert a.schedule_code == VISITS and a.schedule_params.tolist() == [0.2, 0.03, 0.4]
+    assert a.schedule_code == VISITS and a.schedule_params.tolist() == [0.2, 0.03, 0.4, 1.0]
     assert a.counts.shape == (1, 49 * 4) and a.counts.dtype == np.int64
