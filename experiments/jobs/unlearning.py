@@ -9,7 +9,8 @@ checks) and records per block of ``block`` steps:
   step's (``flips``); the steps the body ends at a wall or in a corner of its square
   (``wall``, ``corner``); of the decisions taken at a wall (``at_wall``), the share
   whose thrust pushes into it (``into_wall``); its mean speed (pixels/s); how often
-  its cell in the first map changes;
+  its cell in the first map changes; the mean number of GOOD creeps on the board when
+  it decides (``good_on_board``, of ``num_creeps``);
 - the arbiter: the gap between the best and the second-best ``Q_tot`` (``gap``),
   relative to the largest |Q_tot| of the step (``rel_gap``, 0 when all are 0), and
   exact ties;
@@ -21,12 +22,14 @@ checks) and records per block of ``block`` steps:
   of the block's visited (state, thrust) pairs, the mean |change| since the previous
   block (``drift``), the share of (state, target) whose greedy thrust changed since
   then (``policy_change``), the visit counts (pairs visited in the block, the share
-  of the block's updates that fell on its 1% most visited pairs).
+  of the block's updates that fell on its 1% most visited pairs), and how far the
+  values reach from their targets (:func:`reach`).
 
 Only place maps (``N<n>``, ``N<n>v<V>``) are supported: their one stream per map is
 what the TD statistics read. ``freeze_after`` stops learning after that many blocks
 (α = 0 from then on: the tables stay as they were), to tell "the tables change
-for the worse" from "the same tables earn less".
+for the worse" from "the same tables earn less"; with ``then_alpha`` it goes on at
+that constant α instead (a smaller step size on the same tables).
 
 ``horde diagnose`` runs it for a few runs of a few agents and writes
 ``OUT/<agent>/run_<i>.diag.npz`` (the per-block statistics) beside a normal run file
@@ -55,7 +58,7 @@ from horde.maps import KERNEL_MODULES, MI_K, MI_QOFF, observe_streams
 BLOCK = 150_000
 STEP_STATS = ("reward", "flips", "wall", "corner", "speed", "cell_changes", "gap", "rel_gap",
               "ties", "td_abs", "td", "td_entered_abs", "td_entered", "td_eoi_abs", "td_eoi",
-              "transitions", "good", "bad", "at_wall", "into_wall")
+              "transitions", "good", "bad", "at_wall", "into_wall", "good_on_board")
 """The per-step sums kept per block (means are sums / steps or / transitions)."""
 _S = {k: i for i, k in enumerate(STEP_STATS)}
 
@@ -65,7 +68,7 @@ def _build_loop(salt):
     def diag_loop(kp, player, creeps, game_rng, t0, steps, block, agent_rng, q, mi, mf, scales,
                   epsilon, alpha, gamma, terminate, eois, eois_t, st_tm1, kt_tm1, nst_tm1, st_t,
                   kt_t, nst_t, es, ek, y, qtot, rewards, counts, schedule, sp, prev_a, stats,
-                  ex, ey, only_on_change):
+                  ex, ey, only_on_change, w_bad):
         """Steps t0 .. t0 + steps - 1 of the fast loop (experiments.jobs.run.run_loop for a
         neoRL agent with static priorities and no swap), adding the per-step
         statistics of step t into ``stats[t // block]`` (float64[B, len(STEP_STATS)]).
@@ -75,10 +78,16 @@ def _build_loop(salt):
         transitions = 0
         for t in range(t0, t0 + steps):
             b = t // block
+            n_good = 0.0
             for i in range(creeps.shape[0]):
                 eois[i, 0] = creeps[i, CX]
                 eois[i, 1] = creeps[i, CY]
-                eois[i, 2] = 1.0 if creeps[i, CKIND] > 0.0 else -1.0
+                if creeps[i, CKIND] > 0.0:
+                    eois[i, 2] = 1.0
+                    n_good += 1.0
+                else:
+                    eois[i, 2] = w_bad
+            stats[b, 20] += n_good
             a = act(q, mi, mf, player, eois, scales, epsilon, agent_rng, st_tm1, kt_tm1,
                     nst_tm1, es, ek, qtot)
             best = -1e300
@@ -215,21 +224,42 @@ def table_stats(agent: NeoRLAgent, q_prev: np.ndarray, counts_prev: np.ndarray) 
     top = max(1, int(round(0.01 * agent.counts[0].size)))
     out["top1pct_share"] = float(d[:top].sum() / d.sum()) if d.size else math.nan
     out["count_median"] = float(np.median(agent.counts[0][agent.counts[0] > 0])) if d.size else 0.0
+    out["reach"] = reach(agent)
     return out
 
 
+def reach(agent: NeoRLAgent, m: int = 0) -> float:
+    """How far map m's learners' values reach: the mean of V_k(s) = max_a Q_k(s, a) over
+    states whose place cell is n − 1 cells (Manhattan) or more from k, over its mean one
+    cell from k (a place map N<n>[v<V>]; nan for N1). Near 0 while the values are known
+    only close to their targets; it grows as they spread over the board."""
+    sp = agent.specs[m]
+    n, v2 = sp.n, sp.v * sp.v
+    if n < 2:
+        return math.nan
+    rc = np.array([divmod(p, n) for p in range(n * n)])
+    dist = np.abs(rc[:, None, :] - rc[None, :, :]).sum(axis=2)  # [place of s, target k]
+    vals = agent.table(sp.name).max(axis=1).reshape(n * n, v2, n * n).mean(axis=1)
+    near = vals[dist == 1].mean()
+    return float(vals[dist >= n - 1].mean() / near) if near > 0 else math.nan
+
+
 TABLE_STATS = ("q_mean", "q_visited_mean", "q_max", "drift", "policy_change", "pairs_visited",
-               "top1pct_share", "count_median")
+               "top1pct_share", "count_median", "reach")
 
 
 def diagnose(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
              block: int = BLOCK, freeze_after: int | None = None, keep_agent: bool = False,
-             snapshots: tuple[int, ...] = ()) -> dict:
+             snapshots: tuple[int, ...] = (), then_alpha: float = 0.0,
+             bad_weight: float = -1.0) -> dict:
     """One run with per-block statistics; see the module docstring.
 
     Returns ``{"reward": int8[steps], "steps": float64[B, len(STEP_STATS)],
     "tables": float64[B, len(TABLE_STATS)], "agent": the agent (keep_agent) or None,
     "snapshots": {block index: float32 copy of the tables at that block's end}}``.
+    After ``freeze_after`` blocks the step size is the constant ``then_alpha`` (0: frozen).
+    bad_weight: the arbiter's weight of a BAD creep (the game's −1 by default; a probe of how
+    much the avoidance of BAD creeps steers: the learners and the game are unchanged).
     """
     from experiments.jobs.run import check_run_arguments
 
@@ -254,17 +284,17 @@ def diagnose(game_params: GameParams, agent_config: AgentConfig, steps: int, see
     ex, ey = game_params.extent
     snaps = {}
     a = agent
-    zero = np.float32(0.0)
+    then = np.float32(then_alpha)
     q_prev, c_prev = a.q.copy(), a.counts.copy()
     for b in range(nb):
         frozen = freeze_after is not None and b >= freeze_after
-        alpha, schedule = (zero, 0) if frozen else (a.alpha32, a.schedule_code)
+        alpha, schedule = (then, 0) if frozen else (a.alpha32, a.schedule_code)
         n = diag_loop(kp, player, creeps, game_rng, b * block, block, block,
                       a.rng, a.q, a.mi, a.mf, a.scales, float(a.config.epsilon), alpha,
                       a.gamma32, a.config.terminate, eois, eois_t, a._st, a._kt, a._nst,
                       a._st_t, a._kt_t, a._nst_t, a._es, a._ek, a._y, qtot, rewards, a.counts,
                       schedule, a.schedule_params, prev_a, stats, float(ex), float(ey),
-                      a.config.learn_on == "cell_change")
+                      a.config.learn_on == "cell_change", float(bad_weight))
         a.steps += int(n)
         ts = table_stats(a, q_prev, c_prev)
         tables[b] = [ts[k] for k in TABLE_STATS]
@@ -287,7 +317,7 @@ def per_block(d: dict, block: int = BLOCK) -> dict[str, np.ndarray]:
             out[k] = s[:, i].copy()
         elif k == "into_wall":
             out[k] = s[:, i] / np.maximum(s[:, _S["at_wall"]], 1.0)
-        elif k in ("flips", "gap", "rel_gap", "ties", "at_wall"):
+        elif k in ("flips", "gap", "rel_gap", "ties", "at_wall", "good_on_board"):
             out[k] = s[:, i] / block
         else:
             out[k] = s[:, i] / tr
@@ -318,11 +348,15 @@ def load_diagnostics(out: str | Path, agent: str) -> list[dict[str, np.ndarray]]
                     key=lambda p: int(p.name.split("_")[1].split(".")[0])):
         with np.load(p, allow_pickle=False) as z:
             names, tnames = list(z["step_stats"]), list(z["table_stats"])
-            if tnames != list(TABLE_STATS) or names != list(STEP_STATS[:len(names)]):
+            if (tnames != list(TABLE_STATS[:len(tnames)])
+                    or names != list(STEP_STATS[:len(names)])):
                 raise ValueError(f"{p}: written by another version of diagnose")
+            # files written before a statistic existed: nan
             steps = np.full((z["steps"].shape[0], len(STEP_STATS)), np.nan)
-            steps[:, :len(names)] = z["steps"]  # files before a statistic existed: nan
-            runs.append(per_block({"steps": steps, "tables": z["tables"]}))
+            steps[:, :len(names)] = z["steps"]
+            tables = np.full((z["tables"].shape[0], len(TABLE_STATS)), np.nan)
+            tables[:, :len(tnames)] = z["tables"]
+            runs.append(per_block({"steps": steps, "tables": tables}))
     if not runs:
         raise ValueError(f"no diagnosed runs of {agent!r} in {out}")
     return runs
@@ -362,7 +396,8 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
             seed = run_seed(cfg.seed, agent, i)
             t0 = time.perf_counter()
             d = diagnose(rc.game_params(), rc.agent_config(), cfg.steps, seed,
-                         freeze_after=args.freeze_after,
+                         freeze_after=args.freeze_after, then_alpha=args.then_alpha,
+                         bad_weight=args.bad_weight,
                          snapshots=tuple(int(b) for b in args.snapshots.split(",")) if args.snapshots else ())
             _write(out, agent, i, seed, d, time.perf_counter() - t0)
             pb = per_block(d)
@@ -385,8 +420,12 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, help="experiment seed (default 0)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="a run parameter (repeatable)")
     p.add_argument("--freeze-after", type=int, metavar="B",
-                   help="stop learning after B blocks (alpha = 0 from then on)")
+                   help="stop learning after B blocks (alpha = 0 from then on, or --then-alpha)")
+    p.add_argument("--then-alpha", type=float, default=0.0, metavar="A",
+                   help="with --freeze-after: the constant step size from then on (default 0)")
     p.add_argument("--snapshots", metavar="B1,B2", help="keep the tables at the end of these blocks")
+    p.add_argument("--bad-weight", type=float, default=-1.0, metavar="W",
+                   help="the arbiter's weight of a BAD creep (default -1, the game's reward)")
     p.add_argument("--out", required=True, help="results directory")
     p.add_argument("--figure", action="store_true", help="draw the figure of OUT instead of running")
     p.add_argument("--figure-agents", metavar="A,B", help="agents of the figure (default: all in OUT)")

@@ -4,8 +4,10 @@ Reads the per-block statistics that ``experiments.jobs.unlearning`` wrote
 (``OUT/<agent>/run_<i>.diag.npz``) for one or more settings of one agent and draws,
 per 150,000-step block (mean over the diagnosed runs, a band from the lowest to the
 highest run): the reward, the share of steps the body ends at a wall (solid) and in
-a corner (dashed), and the share of the block's updates that fell on its 1% most
-updated (state, thrust) pairs of the first map.
+a corner (dashed), the share of the decisions taken at a wall that thrust into it,
+and how far the first map's values reach from their targets
+(``experiments.jobs.unlearning.reach``: the mean value n − 1 cells or more from the
+target over the mean one cell from it).
 """
 from __future__ import annotations
 
@@ -16,7 +18,8 @@ import numpy as np
 
 PANELS = (("reward", "reward per block"),
           ("wall", "share of steps at a wall (solid)\nor in a corner (dashed)"),
-          ("top1pct_share", "share of the block's updates\non its 1% most updated pairs"))
+          ("into_wall", "share of the decisions at a wall\nthat thrust into it"),
+          ("reach", "reach of the values: far / near\n(first map, block's end)"))
 
 
 def _series(out, agent):
@@ -43,7 +46,7 @@ def plot_diagnostics(out: str | Path, agents: str | None = None,
         names = agents.split(",") if agents else store.list_agents(out)
         series = [(a, out, a) for a in names]
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(12, 3.6), layout="constrained")
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(14, 3.6), layout="constrained")
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for c, (label, d, agent) in enumerate(series):
         s, n = _series(d, agent)
@@ -63,6 +66,7 @@ def plot_diagnostics(out: str | Path, agents: str | None = None,
         ax.set_ylim(bottom=0)
     axes[1].set_ylim(0, 1)
     axes[2].set_ylim(0, 1)
+    axes[3].set_ylim(0, None)
     fig.legend(loc="outside lower center", ncol=min(4, len(series)), fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)

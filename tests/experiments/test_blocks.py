@@ -99,8 +99,17 @@ def test_diagnose_plays_the_fast_loops_run_bit_for_bit(cfg):
     assert pb["transitions"].sum() == r.agent.steps
     assert np.all((0 <= pb["wall"]) & (pb["wall"] <= 1)) and np.all(pb["corner"] <= pb["wall"])
     assert np.all(pb["td_entered"] > 0)  # arriving pays 1 more than a learner expected
+    assert np.all((0 <= pb["into_wall"]) & (pb["into_wall"] <= 1))
+    assert np.all((0 < pb["good_on_board"]) & (pb["good_on_board"] <= 8))
+    assert np.all(pb["reach"] > 0) and np.all(pb["reach"] < 1)  # far values below near ones
     # frozen after the first block: the tables stop changing, the counts do not
     f = diagnose(GameParams(), cfg, 20_000, 5, block=5_000, keep_agent=True, freeze_after=1)
     pf = per_block(f, 5_000)
     assert np.all(pf["drift"][1:] == 0) and pf["drift"][0] > 0
     assert np.array_equal(f["reward"][:5_000], r.reward[:5_000])
+    # or goes on at a smaller constant alpha; a BAD creep weighed 0 changes the arbiter only
+    g = per_block(diagnose(GameParams(), cfg, 10_000, 5, block=5_000, freeze_after=1,
+                           then_alpha=0.001), 5_000)
+    assert 0 < g["drift"][1] < pb["drift"][1]
+    w = diagnose(GameParams(), cfg, 5_000, 5, block=5_000, bad_weight=0.0)
+    assert not np.array_equal(w["reward"], r.reward[:5_000])
