@@ -426,7 +426,8 @@ class NeoRLAgent:
         """int64[S, 4]: how many updates each (state, thrust) of a map has had (a view).
 
         All learners of a map update on the same transitions, so one count per map and
-        state-thrust; the ``visits`` step-size schedule reads it (horde.learners.visit).
+        state-thrust; the ``visits`` step-size schedule keeps and reads it
+        (horde.learners.visit). Under ``constant`` nothing is counted: it stays 0.
         """
         m = self._map_pos(map_)
         s_ = self.specs[m].num_states

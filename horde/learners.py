@@ -207,7 +207,8 @@ def visit(counts, m, s, a, schedule, alpha, sp):
 def visit_step_sizes(counts, maps, states, a_tm1, schedule, alpha, sp, out):
     """For each update i in order: count (maps[i], states[i], a_tm1) and write its step size.
 
-    For doors that update learner by learner (``learn_learners``): one entry per map and
+    For doors that update learner by learner (``learn_learners``) under a schedule that
+    counts (not CONSTANT: :func:`learn_streams` counts nothing then): one entry per map and
     stream that learns, in the order :func:`learn_streams` takes them (map by map, a map's
     streams in order), so the counts and step sizes are the fast loop's.
     counts: int64[M, 4 S]; maps, states: int64[U]; out: float32[U].
@@ -247,10 +248,11 @@ def _build_stream_learners(salt):
         teaches nothing. If a map's modality asks (``mi``'s flush column), the updates run
         with subnormals flushed to zero (horde.fpmode).
 
-        Step sizes: counts (int64[M, 4 S], :func:`visit_counts`) counts every update of
-        (s, a) in its map, a stream's update reading the counts as the previous stream of
-        the step left them; each update's α is :func:`step_size` of ``schedule`` (CONSTANT:
-        ``alpha``; VISITS: from its count, sp = :func:`schedule_params`). counts None: no
+        Step sizes: ``schedule`` CONSTANT (the default) gives every update ``alpha`` and
+        counts nothing (its speed is the rule's alone); VISITS counts every update of (s, a)
+        in its map in counts (int64[M, 4 S], :func:`visit_counts`), a stream's update
+        reading the counts as the previous stream of the step left them, and takes the
+        :func:`step_size` of its count (sp = :func:`schedule_params`). counts None: no
         counting, ``alpha`` for every update.
         """
         salt  # cache key (horde._jit)
@@ -262,7 +264,7 @@ def _build_stream_learners(salt):
                 if only_on_change and kt_tm1[m, j] == kt_t[m, j]:
                     continue
                 a_j = alpha
-                if counts is not None:
+                if counts is not None and schedule != CONSTANT:
                     a_j = visit(counts, m, st_tm1[m, j], a_tm1, schedule, alpha, sp)
                 update_map(q, base, k, st_tm1[m, j], a_tm1, st_t[m, j], kt_t[m, j], a_j, gamma,
                            terminate, y)

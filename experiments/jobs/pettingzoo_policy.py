@@ -362,16 +362,16 @@ class HordePolicy:
         return True
 
     def _step_sizes(self, maps, states, units, learner_unit):
-        """Count one visit per learning (map, stream) unit (maps, states: int64[U], in the
-        fast loop's order) and return the learners' step size: ``alpha32`` for the constant
-        schedule, else float32[L], learner i's unit's α (its unit ``learner_unit[i]``, an index
+        """The learners' step size: ``alpha32`` for the constant schedule (nothing counted),
+        else count one visit per learning (map, stream) unit (maps, states: int64[U], in the
+        fast loop's order) and return float32[L], learner i's unit's α (its unit ``learner_unit[i]``, an index
         into the units, or, with a mask ``units`` over all units, into them before masking)."""
         a = self.agent
+        if a.schedule_code == CONSTANT:  # one α for all, and nothing counted (learn_streams)
+            return a.alpha32
         out = np.zeros(maps.size, dtype=np.float32)
         visit_step_sizes(a.counts, np.ascontiguousarray(maps), np.ascontiguousarray(states),
                          self._a, a.schedule_code, a.alpha32, a.schedule_params, out)
-        if a.schedule_code == CONSTANT:
-            return a.alpha32
         if units is not None:
             full = np.zeros(units.size, dtype=np.float32)
             full[units] = out

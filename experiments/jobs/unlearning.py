@@ -174,6 +174,10 @@ def _build_loop(salt):
                 stats[b, 14] += s_eoi / n_eoi
                 learn_streams(q, mi, st_tm1, kt_tm1, a, st_t, kt_t, nst_t, alpha, gamma,
                               terminate, y, only_on_change, counts, schedule, sp)
+                if schedule == 0:  # the constant schedule counts nothing: count here
+                    for m in range(mi.shape[0]):
+                        if not (only_on_change and kt_tm1[m, 0] == kt_t[m, 0]):
+                            counts[m, st_tm1[m, 0] * NUM_THRUSTS + a] += 1
             if status != PLAY_ON:
                 deal_board(kp, player, creeps, game_rng)
             rewards[t] = np.int8(reward)

@@ -93,7 +93,11 @@ def test_diagnose_plays_the_fast_loops_run_bit_for_bit(cfg):
     r = run(GameParams(), cfg, 20_000, 5, keep_agent=True)
     d = diagnose(GameParams(), cfg, 20_000, 5, block=5_000, keep_agent=True)
     assert np.array_equal(r.reward, d["reward"]) and np.array_equal(r.agent.q, d["agent"].q)
-    assert np.array_equal(r.agent.counts, d["agent"].counts)
+    if cfg.alpha_schedule == "constant":  # the fast loop counts nothing then; diagnose does
+        assert r.agent.counts.sum() == 0
+        assert d["agent"].counts.sum() == len(cfg.maps) * r.agent.steps
+    else:
+        assert np.array_equal(r.agent.counts, d["agent"].counts)
     pb = per_block(d, 5_000)
     assert pb["reward"].sum() == r.reward.sum() and pb["good"].sum() == r.good
     assert pb["transitions"].sum() == r.agent.steps

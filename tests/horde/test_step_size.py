@@ -87,7 +87,7 @@ def test_learn_streams_takes_the_schedules_alpha_as_scalar_learners_do(schedule)
     """A hand-made visit sequence through the compiled update of two maps against scalar
     learners that count their own visits."""
     rng = np.random.default_rng(7)
-    arrays = MapArrays("N2+N3", Board(), num_eois=1)
+    arrays = MapArrays("N2+N3", Board(), num_eois=1)  # visits: counted; constant: not
     q = allocate_tables(arrays.specs)
     counts = visit_counts(arrays.specs)
     y = np.zeros(arrays.max_targets, dtype=np.float32)
@@ -117,8 +117,9 @@ def test_learn_streams_takes_the_schedules_alpha_as_scalar_learners_do(schedule)
         table = q[arrays.qoff[m]:arrays.qoff[m + 1]].reshape(n * n, 4, n * n)
         for k, r in enumerate(refs[m]):
             assert np.array_equal(table[:, :, k], r.q), (m, k)
-        assert np.array_equal(counts[m, :n * n * 4].reshape(n * n, 4), refs[m][0].n)
-    assert counts.sum() == 800
+        if schedule == "visits":
+            assert np.array_equal(counts[m, :n * n * 4].reshape(n * n, 4), refs[m][0].n)
+    assert counts.sum() == (800 if schedule == "visits" else 0)
 
 
 def test_a_map_with_several_streams_counts_each_stream_in_order():
@@ -147,13 +148,15 @@ def test_a_map_with_several_streams_counts_each_stream_in_order():
     assert table[4, 1, 3] == np.float32(0.25)
 
 
-def test_constant_schedule_ignores_the_schedules_parameters_and_counts_the_same():
+def test_constant_schedule_ignores_the_schedules_parameters_and_counts_nothing():
     base = run(GameParams(), AgentConfig("N3+N7"), 4000, 2, keep_agent=True).agent
     other = run(GameParams(), AgentConfig("N3+N7", alpha_min=0.05, alpha_power=0.9), 4000, 2,
                 keep_agent=True).agent
-    assert np.array_equal(base.q, other.q) and np.array_equal(base.counts, other.counts)
-    assert base.counts.sum() == 2 * base.steps  # one update per map per transition
-    assert base.visits("N7").shape == (49, 4) and base.visits("N7").sum() == base.steps
+    assert np.array_equal(base.q, other.q) and base.counts.sum() == other.counts.sum() == 0
+    visits = run(GameParams(), AgentConfig("N3+N7", alpha_schedule="visits"), 4000, 2,
+                 keep_agent=True).agent
+    assert visits.counts.sum() == 2 * visits.steps  # one update per map per transition
+    assert visits.visits("N7").shape == (49, 4) and visits.visits("N7").sum() == visits.steps
 
 
 def test_the_visits_schedule_changes_the_run_and_its_counts_survive_a_checkpoint(tmp_path):
