@@ -117,3 +117,38 @@ def test_diagnose_plays_the_fast_loops_run_bit_for_bit(cfg):
     assert 0 < g["drift"][1] < pb["drift"][1]
     w = diagnose(GameParams(), cfg, 5_000, 5, block=5_000, bad_weight=0.0)
     assert not np.array_equal(w["reward"], r.reward[:5_000])
+
+
+def test_the_long_run_goal_has_three_parts_each_judged_by_its_interval():
+    steady = _runs([300] * 10, runs=8, noise=5, seed=3)
+    oracle = _runs([500], runs=8, noise=5, seed=4)
+    const = _runs([320], runs=8, noise=5, seed=5)
+    g = blocks.long_run_goal(steady, const, oracle, paired=False, block=1000)
+    assert g["never_unlearns"]["verdict"] == blocks.MET
+    t = g["tenth_block_vs_oracle"]
+    assert 0.55 < t["estimate"] < 0.65 and t["verdict"] == blocks.MET  # 300 / 500 >= 0.5
+    f = g["first_block_vs_constant"]
+    assert f["ci95"][1] < 0 and f["verdict"] == blocks.NOT_MET  # 300 < 320: it loses
+    assert g["verdict"] == blocks.NOT_MET
+    # paired by run: the same runs' first blocks against themselves differ by exactly 0
+    same = blocks.long_run_goal(steady, steady, oracle, paired=True, block=1000)
+    assert same["first_block_vs_constant"]["ci95"] == [0.0, 0.0]
+    assert same["first_block_vs_constant"]["verdict"] == blocks.MET
+    with pytest.raises(ValueError, match="ten blocks"):
+        blocks.long_run_goal(steady[:, :5000], const, oracle, paired=False, block=1000)
+
+
+def test_horde_blocks_prints_rows_and_refuses_a_goal_without_its_bars(tmp_path, capsys):
+    from experiments.cli import main
+
+    cfg = config.build_config("long", set_items=["agents=N7", "runs=2", "steps=300000"])
+    store.prepare_dir(tmp_path, cfg)
+    for i in range(2):
+        r = np.zeros(300_000, dtype=np.int8)
+        r[::1000] = 1
+        store.write_run(tmp_path, "N7", i, reward=r, good=0, bad=0, resets=0, seed=i, seconds=0.0)
+    assert main(["blocks", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert f"| {tmp_path.name} | N7 | 2 | 150 | 150 |" in out
+    assert main(["blocks", "--goal", f"{tmp_path}:N7"]) == 2
+    assert "--goal needs --constant DIR:AGENT and --oracle DIR:AGENT" in capsys.readouterr().err
