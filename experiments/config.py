@@ -99,11 +99,11 @@ class RunParameters:
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
     alpha_schedule: str = "constant"
     """Step size of each update: ``constant`` (alpha) or ``visits`` (max(alpha_min, alpha * (1 + (n - 1) / alpha_delay)^-alpha_power), n the updates of that state and thrust in that map so far, this one included; docs/long-runs.md)."""
-    alpha_min: float = 0.01
+    alpha_min: float = 0.001
     """Floor of the ``visits`` schedule's step size, in [0, alpha]; ignored by ``constant``."""
-    alpha_power: float = 0.5
+    alpha_power: float = 1.0
     """Exponent of the ``visits`` schedule, in (0, 1]; ignored by ``constant``."""
-    alpha_delay: float = 1.0
+    alpha_delay: float = 10.0
     """n0 of the ``visits`` schedule, >= 1: the updates of a (state, thrust) over which its step size stays near alpha before it decays; ignored by ``constant``."""
     mono: MonoParams = MonoParams()
     """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""

@@ -34,12 +34,13 @@ from horde.nres import MapSet
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 BROWNIAN = "brownian"
-ALPHA_MIN = 0.01
-"""Default floor of the ``visits`` step-size schedule (docs/long-runs.md)."""
-ALPHA_POWER = 0.5
-"""Default exponent of the ``visits`` step-size schedule (docs/long-runs.md)."""
-ALPHA_DELAY = 1.0
-"""Default n₀ of the ``visits`` step-size schedule (docs/long-runs.md)."""
+ALPHA_MIN = 0.001
+"""Default floor of the ``visits`` step-size schedule (chosen on the selection seed,
+docs/long-runs.md)."""
+ALPHA_POWER = 1.0
+"""Default exponent of the ``visits`` step-size schedule (chosen on the selection seed)."""
+ALPHA_DELAY = 10.0
+"""Default n₀ of the ``visits`` step-size schedule (chosen on the selection seed)."""
 
 
 class LearnOn(str, enum.Enum):

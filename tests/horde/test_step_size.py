@@ -224,5 +224,7 @@ def test_bad_schedules_are_refused_by_the_agent_config(kwargs, words):
 def test_make_agent_takes_the_schedule():
     a = make_agent(AgentConfig("N7", alpha_schedule="visits", alpha=0.2, alpha_min=0.03,
                                alpha_power=0.4))
-    assert a.schedule_code == VISITS and a.schedule_params.tolist() == [0.2, 0.03, 0.4, 1.0]
+    assert a.schedule_code == VISITS and a.schedule_params.tolist() == [0.2, 0.03, 0.4, 10.0]
+    d = AgentConfig("N7", alpha_schedule="visits")  # the defaults chosen on the selection seed
+    assert (d.alpha, d.alpha_min, d.alpha_power, d.alpha_delay) == (0.1, 0.001, 1.0, 10.0)
     assert a.counts.shape == (1, 49 * 4) and a.counts.dtype == np.int64
