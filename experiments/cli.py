@@ -24,7 +24,9 @@ COMMAND_MODULES = [
     "experiments.jobs.pettingzoo_demo",
     "experiments.jobs.sweep",
     "experiments.jobs.ablate",
+    "experiments.jobs.unlearning",
     "experiments.analysis.baseline_report",
+    "experiments.analysis.blocks",
 ]
 
 

@@ -42,9 +42,11 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop", "frame_skip", "swap_rewards_at")
 AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
-                "object_vector_weight", "priorities", "priority_rate", "object_vector_keep")
+                "object_vector_weight", "priorities", "priority_rate", "object_vector_keep",
+                "alpha_schedule", "alpha_min", "alpha_power", "alpha_delay")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
+ALPHA_SCHEDULES = ("constant", "visits")  # horde.learners.SCHEDULES
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,14 @@ class RunParameters:
     """LMS rate of learned priorities, in (0, 1] (chosen on seed 1: docs/moving-rewards.md)."""
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
+    alpha_schedule: str = "constant"
+    """Step size of each update: ``constant`` (alpha) or ``visits`` (max(alpha_min, alpha * (1 + (n - 1) / alpha_delay)^-alpha_power), n the updates of that state and thrust in that map so far, this one included; docs/long-runs.md)."""
+    alpha_min: float = 0.001
+    """Floor of the ``visits`` schedule's step size, in [0, alpha]; ignored by ``constant``."""
+    alpha_power: float = 1.0
+    """Exponent of the ``visits`` schedule, in (0, 1]; ignored by ``constant``."""
+    alpha_delay: float = 10.0
+    """n0 of the ``visits`` schedule, >= 1: the updates of a (state, thrust) over which its step size stays near alpha before it decays; ignored by ``constant``."""
     mono: MonoParams = MonoParams()
     """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""
     dqn: DQNParams = DQNParams()
@@ -197,6 +207,10 @@ PRESETS: dict[str, ExperimentConfig] = {
     "moving-rewards": ExperimentConfig(
         name="moving-rewards", agents=("N7", "N3+N7+N23", "N5v3+N7v3+N10v3", "mono-N7"),
         swap_rewards_at=75_000),
+    # Long runs (docs/long-runs.md): ten times the paper's budget, read per 150,000-step block.
+    "long": ExperimentConfig(
+        name="long", agents=("N7", "N10", "N3+N7+N23", "N7v3", "N7v3+N10v3", "N23v3"), runs=20,
+        steps=1_500_000),
 }
 # Presets that are a grid of experiments (experiments.jobs.moving_rewards runs them as a sweep):
 # every priorities mode, with the swap and without it (the control, same seeds). Learners of
@@ -535,6 +549,14 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("object_vector_version", cfg.object_vector_version == OBJECT_VECTOR_VERSION,
          f"cannot be run: this horde computes version {OBJECT_VECTOR_VERSION} of object-vector "
          "maps (1, their scale m², is readable in old results only)"),
+        ("alpha_schedule", cfg.alpha_schedule in ALPHA_SCHEDULES,
+         f"must be one of {', '.join(ALPHA_SCHEDULES)}"),
+        ("alpha_power", 0.0 < cfg.alpha_power <= 1.0, "must be in (0, 1]"),
+        ("alpha_min", 0.0 <= cfg.alpha_min <= 1.0, "must be in [0, alpha]"),
+        ("alpha_delay", math.isfinite(cfg.alpha_delay) and cfg.alpha_delay >= 1.0,
+         "must be a number >= 1 (updates)"),
+        ("alpha_min", cfg.alpha_schedule == "constant" or cfg.alpha_min <= cfg.alpha,
+         f"must be in [0, alpha] (alpha={cfg.alpha!r}): the floor of the step size"),
     ]
     for key, ok, allowed in checks:
         if not ok:

@@ -367,10 +367,14 @@ def test_an_old_checkpoint_with_all_learners_still_loads(tmp_path):
             keep_agent=True).agent
     assert a.extent == (226.0, 226.0) and a.radius == 12.0
     path = save(a, tmp_path / "new.npz")
-    # what the code before object_vector_keep wrote: every m² learner, no such field
+    # what the code before object_vector_keep wrote: every m² learner, no such field, format 2
+    # (no visit counts)
     with np.load(path, allow_pickle=False) as z:
         meta, tables = json.loads(str(z["metadata"])), z["tables"]
     del meta["agent"]["object_vector_keep"]
+    meta["format_version"] = 2
+    for key in ("alpha_schedule", "alpha_min", "alpha_power", "alpha_delay"):
+        meta["agent"].pop(key, None)
     np.savez(tmp_path / "old.npz", tables=tables, metadata=np.array(json.dumps(meta)))
     b = load(tmp_path / "old.npz")
     assert b.config.object_vector_keep == 2 and b.table("O5v2").shape == (100, 4, 25)
