@@ -9,6 +9,7 @@ from experiments.analysis import blocks
 from experiments.analysis.report import build_report, to_markdown
 from experiments.jobs.run import run
 from experiments.jobs.unlearning import diagnose, per_block
+from experiments.seeds import run_seed
 from experiments.views.plots import plot_blocks
 from horde.agents import AgentConfig
 
@@ -68,7 +69,8 @@ def test_report_and_plot_read_runs_of_any_length(tmp_path):
             r = np.zeros(300_000, dtype=np.int8)
             for j, level in enumerate(levels):
                 r[j * 150_000 + rng.choice(150_000, level + i, replace=False)] = 1
-            store.write_run(tmp_path, agent, i, reward=r, good=0, bad=0, resets=0, seed=i, seconds=0.0)
+            store.write_run(tmp_path, agent, i, reward=r, good=0, bad=0, resets=0,
+                            seed=run_seed(cfg.seed, agent, i), seconds=0.0)
     rep = build_report([tmp_path])
     assert set(rep["blocks"]) == {"N7", "N10"}
     assert rep["blocks"]["N7"]["blocks"][0]["mean"] == pytest.approx(901.0)
