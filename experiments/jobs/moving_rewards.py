@@ -19,6 +19,7 @@ of the control's over the same window; ``inf`` ("never") if no such window fits 
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Iterable
 

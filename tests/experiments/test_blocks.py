@@ -148,7 +148,8 @@ def test_horde_blocks_prints_rows_and_refuses_a_goal_without_its_bars(tmp_path, 
     for i in range(2):
         r = np.zeros(300_000, dtype=np.int8)
         r[::1000] = 1
-        store.write_run(tmp_path, "N7", i, reward=r, good=0, bad=0, resets=0, seed=i, seconds=0.0)
+        store.write_run(tmp_path, "N7", i, reward=r, good=0, bad=0, resets=0,
+                        seed=run_seed(cfg.seed, "N7", i), seconds=0.0)
     assert main(["blocks", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert f"| {tmp_path.name} | N7 | 2 | 150 | 150 |" in out

@@ -279,7 +279,7 @@ def test_plot_titles_follow_the_agents_not_the_preset(tmp_path, monkeypatch):
     assert plots.title_of(many) == "N3, N4, N5, N6, N7 and 3 more"
     titles = []
     monkeypatch.setattr(plots, "plot_accumulated", lambda data, d, title: titles.append(title) or [])
-    monkeypatch.setattr(plots, "plot_per_step", lambda data, d, w, title: titles.append(title) or [])
+    monkeypatch.setattr(plots, "plot_per_step", lambda data, d, w, title, **kw: titles.append(title) or [])
     monkeypatch.setattr(plots, "plot_discretization", lambda d: [])
     _results(tmp_path / "multi-res", agents=("N7v3",), name="multi-res")
     plots.plot_dir(tmp_path / "multi-res")
