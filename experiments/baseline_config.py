@@ -3,7 +3,8 @@
 The idea: what a baseline learns with is part of an experiment's configuration
 like α or γ, so each kind gets a group of fields on
 :class:`experiments.config.RunParameters` — ``mono.*`` for the monolithic
-tabular learner ``mono-N<n>``, ``dqn.*`` and ``ppo.*`` for Stable-Baselines3 —
+tabular learner ``mono-N<n>``, ``dqn.*`` and ``ppo.*`` for Stable-Baselines3,
+``oracle.*`` for the controller that knows the board (the task's ceiling) —
 reached from the CLI as ``--set dqn.learning_rate=5e-4`` (parsed against the
 declared type, never evaluated) and from TOML as a ``[dqn]`` table.  The DQN and
 PPO defaults are Stable-Baselines3 2.x's own defaults, so ``dqn`` and ``ppo``
@@ -53,6 +54,50 @@ class MonoParams:
             ("alpha", self.alpha, 0.0 < self.alpha <= 1.0, "must be in (0, 1]"),
             ("gamma", self.gamma, 0.0 <= self.gamma <= 1.0, "must be in [0, 1]"),
             ("epsilon", self.epsilon, 0.0 <= self.epsilon <= 1.0, "must be in [0, 1]"),
+        ])
+
+
+@dataclass(frozen=True)
+class OracleParams:
+    """The oracle (envs.waterworld.oracle): a controller that knows the board and learns nothing.
+
+    It plans by rollouts of ``horizon`` frames through the game's own kernels, one per
+    paying creep (then, with ``first_thrusts``, the best one's again from each first
+    thrust), steering by a damped pursuit with a push away from the creeps that cost
+    (docs/baselines.md, "The ceiling"). Defaults chosen on the selection seed (``--seed 1``), 20 runs x 150,000
+    steps per point of the grid in docs/baselines.md.
+    """
+
+    horizon: int = 60
+    """Frames each rollout imagines, >= 1."""
+    discount: float = 0.95
+    """Discount per imagined frame of what a rollout collects, in (0, 1]."""
+    damping: float = 0.1
+    """Seconds of the body's velocity subtracted from the pursuit's aim (pixels), >= 0."""
+    repulsion: float = 1.0
+    """Strength of the push away from a creep that costs, against the pursuit's unit aim, >= 0."""
+    repulsion_range: float = 80.0
+    """Pixels within which a creep that costs pushes the pursuit away, > 0."""
+    distance_cost: float = 0.01
+    """Score lost per pixel between the body and its target at a rollout's end, >= 0."""
+    motion: bool = True
+    """Estimate each creep's velocity from the previous observation (else creeps stand still)."""
+    first_thrusts: bool = True
+    """Replay the best target's rollout from each of the four first thrusts and keep the best."""
+    targets: int = 0
+    """Plan for this many paying creeps, the nearest (0: all of them), >= 0."""
+
+    def validate(self) -> None:
+        _check("oracle", [
+            ("horizon", self.horizon, 1 <= self.horizon <= 10_000, "must be an integer in [1, 10000]"),
+            ("discount", self.discount, 0.0 < self.discount <= 1.0, "must be in (0, 1]"),
+            ("damping", self.damping, 0.0 <= self.damping < float("inf"), "must be a number >= 0"),
+            ("repulsion", self.repulsion, 0.0 <= self.repulsion < float("inf"), "must be a number >= 0"),
+            ("repulsion_range", self.repulsion_range, 0.0 < self.repulsion_range < float("inf"),
+             "must be a number > 0 (pixels)"),
+            ("distance_cost", self.distance_cost, 0.0 <= self.distance_cost < float("inf"),
+             "must be a number >= 0"),
+            ("targets", self.targets, 0 <= self.targets <= 100, "must be an integer in [0, 100] (0: all)"),
         ])
 
 
@@ -160,7 +205,8 @@ class PPOParams:
         ])
 
 
-GROUPS: dict[str, type] = {"mono": MonoParams, "dqn": DQNParams, "ppo": PPOParams}
+GROUPS: dict[str, type] = {"mono": MonoParams, "dqn": DQNParams, "ppo": PPOParams,
+                           "oracle": OracleParams}
 """Field groups of RunParameters: name -> dataclass (reached as ``<name>.<field>``)."""
 
 

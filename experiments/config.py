@@ -23,7 +23,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-from experiments.baseline_config import GROUPS, DQNParams, MonoParams, PPOParams
+from experiments.baseline_config import GROUPS, DQNParams, MonoParams, OracleParams, PPOParams
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -32,9 +32,11 @@ else:  # pragma: no cover - exercised on 3.10 only
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
 # ("N7", "N3+N7v3+N23"); the map grammar is horde.modality's (docs/method.md); or a
-# baseline (docs/baselines.md): the monolithic tabular learner "mono-N<n>", SB3's "dqn", "ppo".
+# baseline (docs/baselines.md): the monolithic tabular learner "mono-N<n>", SB3's "dqn", "ppo";
+# or the ceiling "oracle", a controller that knows the board and learns nothing.
 _MONO_RE = re.compile(r"^mono-N[1-9]\d*$")
 SB3_AGENTS = ("dqn", "ppo")
+ORACLE = "oracle"
 SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 
 # Fields of the game (envs.waterworld.params.GameParams) and of the agent
@@ -101,6 +103,8 @@ class RunParameters:
     """Stable-Baselines3 DQN (agent ``dqn``): ``dqn.<field>``, defaults SB3's."""
     ppo: PPOParams = PPOParams()
     """Stable-Baselines3 PPO (agent ``ppo``): ``ppo.<field>``, defaults SB3's."""
+    oracle: OracleParams = OracleParams()
+    """The ceiling ``oracle``, a controller that knows the board (docs/baselines.md): ``oracle.<field>``."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +117,7 @@ class RunConfig(RunParameters):
     """
 
     agent: str = "N7"
-    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>``, ``O<m>``, ``O<m>v<V>``, a ``+``-joined set of maps (``N3+N7v3+N23+O11``), or a baseline ``mono-N<k>``, ``dqn``, ``ppo``."""
+    """Agent name: ``brownian``, ``N<k>``, ``N<k>v<V>``, ``O<m>``, ``O<m>v<V>``, a ``+``-joined set of maps (``N3+N7v3+N23+O11``), or a baseline ``mono-N<k>``, ``dqn``, ``ppo``, ``oracle``."""
     steps: int = 150_000
     """Time steps of the run: decisions, one action each (``frame_skip`` frames each)."""
 
@@ -181,7 +185,8 @@ PRESETS: dict[str, ExperimentConfig] = {
                                    "O11v5", "N7+O11", "N3+N7+N23+O11", "N7v3+O11v5")),
     # Issue 13 (docs/baselines.md): what a user would pick instead, beside the best neoRL agents.
     "baselines": ExperimentConfig(
-        name="baselines", agents=("brownian", "mono-N7", "dqn", "ppo", "N10", "N3+N7+N23"), runs=20),
+        name="baselines", agents=("brownian", "mono-N7", "dqn", "ppo", "N10", "N3+N7+N23", "oracle"),
+        runs=20),
     # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run.
     "moving-rewards": ExperimentConfig(
         name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3", "mono-N7"), swap_rewards_at=75_000),
@@ -446,27 +451,28 @@ def build_config(preset: str, toml_path: str | Path | None = None,
 # --------------------------------------------------------------------------- validation
 def validate_agent_name(name: str) -> str:
     """Return ``name`` if it is a valid agent name, else raise ValueError saying what is allowed."""
-    if name == "brownian" or name in SB3_AGENTS or (isinstance(name, str) and _MONO_RE.match(name)):
+    if name in ("brownian", ORACLE) or name in SB3_AGENTS or (isinstance(name, str) and _MONO_RE.match(name)):
         return name
     if not isinstance(name, str) or not name or name != name.strip():
         raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
                          "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>', maps joined by "
-                         "'+' (e.g. 'N3+N7+N23+O11'), or a baseline 'mono-N<k>', 'dqn', 'ppo'")
+                         "'+' (e.g. 'N3+N7+N23+O11'), a baseline 'mono-N<k>', 'dqn', 'ppo', or 'oracle'")
     from horde.modality import maps_name, parse_maps
 
     try:
         specs = parse_maps(name)
     except ValueError as exc:
-        raise ValueError(f"unknown agent {name!r}: {exc}; or 'brownian', or a baseline "
-                         "'mono-N<k>', 'dqn', 'ppo'") from None
+        raise ValueError(f"unknown agent {name!r}: {exc}; or 'brownian', a baseline "
+                         "'mono-N<k>', 'dqn', 'ppo', or 'oracle'") from None
     if maps_name(specs) != name:
         raise ValueError(f"agent {name!r}: write it as {maps_name(specs)!r}")
     return name
 
 
 def agent_kind(name: str) -> str:
-    """Which learner a (valid) agent name runs: ``brownian``, ``neorl``, ``mono``, ``dqn`` or ``ppo``."""
-    if name in ("brownian", *SB3_AGENTS):
+    """Which learner a (valid) agent name runs: ``brownian``, ``neorl``, ``mono``, ``dqn``, ``ppo``
+    or ``oracle`` (no learner: the controller that knows the board)."""
+    if name in ("brownian", ORACLE, *SB3_AGENTS):
         return name
     return "mono" if name.startswith("mono-") else "neorl"
 
@@ -538,6 +544,7 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
                          "runs need noop=false")
     for group in GROUPS:
         getattr(cfg, group).validate()
+    check_oracle_fields(cfg)
     # The game's and the agent's own checks, so nothing fails later inside a worker.
     rc = cfg.run_config(cfg.agents[0])
     try:
@@ -556,6 +563,37 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         except ImportError:  # pragma: no cover - method package absent
             break
     return cfg
+
+
+# What the oracle reads: the game's fields and its own group; what it ignores: every agent field.
+ORACLE_IGNORES = AGENT_FIELDS + ("mono", "dqn", "ppo")
+
+
+def check_oracle_fields(cfg: ExperimentConfig) -> None:
+    """Refuse fields that no agent of the experiment reads, for the oracle's sake.
+
+    The oracle learns nothing: it ignores the agents' fields (alpha, gamma, ..., the
+    mono.*, dqn.*, ppo.* groups) as Brownian motion does, so beside other agents they
+    are theirs; with the oracle alone, one set away from its default would change
+    nothing and is refused. ``oracle.*`` set with no oracle among the agents is refused
+    too.
+    """
+    kinds = {agent_kind(a) for a in cfg.agents}
+    if kinds == {ORACLE}:
+        for key in ORACLE_IGNORES:
+            default = next(f.default for f in fields(ExperimentConfig) if f.name == key)
+            value = getattr(cfg, key)
+            if value != default:
+                shown = (", ".join(f"{key}.{k}={v!r}" for k, v in dataclasses.asdict(value).items()
+                                   if getattr(default, k) != v)
+                         if key in GROUPS else f"{key}={value!r}")
+                raise ValueError(f"{shown}: the oracle is the only agent and it learns nothing, so "
+                                 f"it reads no agent field; its own are oracle.* "
+                                 f"({', '.join(f.name for f in fields(OracleParams))})")
+    elif ORACLE not in kinds and cfg.oracle != OracleParams():
+        changed = ", ".join(f"oracle.{k}={v!r}" for k, v in dataclasses.asdict(cfg.oracle).items()
+                            if getattr(OracleParams(), k) != v)
+        raise ValueError(f"{changed}: no agent of this experiment is the oracle (add it to --agents)")
 
 
 def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],

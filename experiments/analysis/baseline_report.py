@@ -8,7 +8,9 @@ an SB3 agent is recognised from the manifest's ``dqn`` / ``ppo`` group —
 their own fields.  Columns: runs, total reward per run with its 95% CI,
 GOOD and BAD creeps caught per run (means), CPU-seconds per run (the
 ``cpu_seconds`` each run file records), and reward per CPU-second (mean total /
-mean CPU time).  The figure draws the accumulated
+mean CPU time), and, when the oracle's runs are among the directories, % of oracle
+with its bootstrap 95% CI (experiments.analysis.ceiling; against the oracle row with
+the highest mean, runs of the same length only).  The figure draws the accumulated
 reward of every agent that is not SB3, plus, per SB3 agent, its defaults and
 its best setting, on one axis (and a second panel zoomed on the baselines).
 """
@@ -22,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments import store
+from experiments.analysis.ceiling import ORACLE, format_pct, pct_of_oracle
 from experiments.baseline_config import GROUPS, TUNINGS
 from experiments.config import SB3_AGENTS, agent_kind
 from experiments.analysis.stats import mean_ci
@@ -56,6 +59,10 @@ def setting_of(cfg, agent: str) -> str:
         return "custom"
     if kind == "mono":
         return ", ".join(f"{k}={v}" for k, v in asdict(cfg.mono).items())
+    if kind == ORACLE:  # its defaults, or the fields set away from them
+        changed = [f"{k}={v}" for k, v in asdict(cfg.oracle).items()
+                   if getattr(GROUPS["oracle"](), k) != v]
+        return ", ".join(changed) or "default"
     if kind == "neorl":
         return f"alpha={cfg.alpha}, gamma={cfg.gamma}, epsilon={cfg.epsilon}, scale={cfg.scale}"
     return "-"
@@ -75,11 +82,18 @@ def collect(dirs) -> list[Row]:
     return list(rows.values())
 
 
+def ceiling_row(rows: list[Row]) -> Row | None:
+    """The oracle's row with the highest mean total (the ceiling), or None."""
+    oracles = [r for r in rows if r.agent == ORACLE]
+    return max(oracles, key=lambda r: r.totals.mean()) if oracles else None
+
+
 def table(rows: list[Row]) -> str:
-    """Markdown table of the rows, best mean total first."""
+    """Markdown table of the rows, best mean total first; a % of oracle column with the oracle."""
+    top = ceiling_row(rows)
     lines = ["| agent | setting | runs | total reward [95% CI] | GOOD / BAD caught | CPU-s per run "
-             "| reward per CPU-s |",
-             "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+             "| reward per CPU-s |" + (" % of oracle [95% CI] |" if top else ""),
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: |" + (" ---: |" if top else "")]
     for r in sorted(rows, key=lambda r: -r.totals.mean()):
         m, lo, hi = mean_ci(r.totals)
         ci = f"{m:.1f} [{lo:.1f}, {hi:.1f}]" if math.isfinite(lo) else f"{m:.1f} (1 run)"
@@ -88,7 +102,12 @@ def table(rows: list[Row]) -> str:
         cpu_text = f"{cpu:.3g}" if math.isfinite(cpu) else "n/a"
         per_text = f"{per:,.0f}" if math.isfinite(per) and abs(per) >= 10 else f"{per:.3g}"
         caught = f"{r.good.mean():.0f} / {r.bad.mean():.0f}"
-        lines.append(f"| {r.agent} | {r.setting} | {len(r.totals)} | {ci} | {caught} | {cpu_text} | {per_text} |")
+        pct = ""
+        if top is not None:
+            same = r.reward.shape[1] == top.reward.shape[1]
+            pct = f" {format_pct(pct_of_oracle(r.totals, top.totals)) if same else 'n/a (other run length)'} |"
+        lines.append(f"| {r.agent} | {r.setting} | {len(r.totals)} | {ci} | {caught} | {cpu_text} | {per_text} |"
+                     + pct)
     return "\n".join(lines)
 
 
@@ -116,11 +135,12 @@ def figure(rows: list[Row], path: str | Path) -> Path:
     for i, r in enumerate(shown):
         t, m, lo, hi = accumulated_curves(r.reward)
         c = "black" if r.agent == "brownian" else colours[i % len(colours)]
-        ls = "--" if r.agent in SB3_AGENTS else ("-." if agent_kind(r.agent) == "mono" else "-")
+        ls = "--" if r.agent in SB3_AGENTS else ("-." if agent_kind(r.agent) == "mono" else
+                                                 ":" if r.agent == ORACLE else "-")
         for ax in axes:
             ax.plot(t, m, color=c, ls=ls, lw=1.5, label=f"{r.label} ({len(r.totals)} runs)")
             ax.fill_between(t, lo, hi, color=c, alpha=0.18, lw=0)
-        if agent_kind(r.agent) != "neorl":
+        if agent_kind(r.agent) not in ("neorl", ORACLE):  # the zoom is on the baselines
             zoom_lo, zoom_hi = min(zoom_lo, float(lo.min())), max(zoom_hi, float(hi.max()))
     for ax in axes:
         ax.axhline(0, color="grey", lw=0.5)
@@ -156,7 +176,8 @@ def register(subparsers) -> None:
         "baselines-report", help="table and figure of neoRL agents against the baselines",
         description="Read results directories (e.g. of `horde run baselines` and of tuning runs), print a\n"
                     "markdown table (agent, setting, total reward with 95% CI, CPU-seconds per run,\n"
-                    "reward per CPU-second) and draw the accumulated reward on one axis.",
+                    "reward per CPU-second; % of oracle when the oracle's runs are given) and draw the\n"
+                    "accumulated reward on one axis.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dirs", nargs="+", metavar="DIR", help="results directories")
     p.add_argument("--figure", metavar="FILE.png", help="write the figure here")

@@ -39,6 +39,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
+from experiments.analysis.ceiling import DEFINITION as CEILING_DEFINITION
+from experiments.analysis.ceiling import ORACLE, format_pct, pct_of_oracle
 from experiments.analysis.stats import bootstrap_ci, diff_ci, mean_ci, sum_diff_ci
 
 EARLY_FRACTION = 0.1
@@ -263,7 +265,8 @@ def _steps_differ(number, statement, criterion, data, names):
 # --------------------------------------------------------------------------- claims
 def claim1(data: dict[str, AgentData]) -> dict[str, Any]:
     statement = "Every neoRL agent accumulates far more reward than Brownian motion, which fluctuates around 0."
-    others = [n for n in data if n != "brownian" and n in SINGLE] or [n for n in data if n != "brownian"]
+    others = ([n for n in data if n != "brownian" and n in SINGLE]
+              or [n for n in data if n not in ("brownian", ORACLE)])  # the oracle learns nothing
     criterion = (f"for every neoRL agent X of experiment 1 (else every one present): total(X) > total(brownian) "
                  f"(Welch 95% CI of the difference above 0); and Brownian 'around 0': the 95% CI of its mean "
                  f"total lies within ±{CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL agent's mean total")
@@ -550,7 +553,7 @@ def run_size(claim: dict[str, Any], data: dict[str, AgentData]) -> dict[str, Any
 
         names = [n for n in data if parse_label(n)]
     if claim["claim"] == 1 and not any(n in SINGLE for n in names):
-        names += [n for n in data if n not in names]
+        names += [n for n in data if n not in names and n != ORACLE]
     sizes = {n: [data[n].runs, data[n].steps] for n in names}
     if not sizes:
         return {"runs_steps": {}, "size": "no runs", "size_matches_paper": False}
@@ -568,14 +571,18 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
 
     ``sources``: ``read``, the results directories found (at any depth under
     ``paths``), and ``skipped``, the directories left out with the reason.
-    Each claim carries the size of the runs behind it (:func:`run_size`).
+    Each claim carries the size of the runs behind it (:func:`run_size`). With the
+    oracle's runs among the directories, every agent's stats also hold
+    ``pct_of_oracle`` and its 95% CI (:func:`add_pct_of_oracle`).
     """
     from experiments.jobs.moving_rewards import find_moving
 
     paths = list(paths)
     dirs, skipped = find_results(paths)
     data = load_results(paths)
-    return {"agents": {n: agent_stats(a) for n, a in data.items()},
+    agents = {n: agent_stats(a) for n, a in data.items()}
+    ceiling = add_pct_of_oracle(agents, data)
+    report = {"agents": agents,
             "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
             "sources": {"read": [str(d) for d in dirs] + [f"{d} (moving-rewards sweep)"
                                                            for d in find_moving(paths)],
@@ -588,6 +595,25 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
                               f"moving average of {T50_SMOOTH}) reaches half its final level; bootstrap CI"),
                 "verdicts": "A > B holds if the 95% CI of A - B is above 0, does not hold if below, else "
                             "inconclusive; a claim holds if all its tests hold"}}
+    if ceiling:
+        report["definitions"]["pct_of_oracle"] = CEILING_DEFINITION
+    return report
+
+
+def add_pct_of_oracle(agents: dict[str, dict[str, Any]], data: dict[str, AgentData]) -> bool:
+    """With the oracle's runs among the data: each agent's ``pct_of_oracle`` and its CI
+    (experiments.analysis.ceiling), for the agents whose runs are as long as the oracle's
+    (None otherwise); returns whether the oracle is there."""
+    oracle = data.get(ORACLE)
+    if oracle is None:
+        return False
+    for name, a in data.items():
+        if a.steps != oracle.steps:
+            agents[name]["pct_of_oracle"], agents[name]["pct_of_oracle_ci95"] = None, [None, None]
+            continue
+        est, lo, hi = pct_of_oracle(a.totals(), oracle.totals())
+        agents[name]["pct_of_oracle"], agents[name]["pct_of_oracle_ci95"] = est, [lo, hi]
+    return True
 
 
 # --------------------------------------------------------------------------- output
@@ -623,13 +649,20 @@ def _ci(ci, digits=1) -> str:
 
 def to_markdown(report: dict[str, Any]) -> str:
     lines = ["# neoRL reproduction: the paper's claims against measured results", ""]
+    ceiling = any("pct_of_oracle" in s for s in report["agents"].values())
     lines += ["| agent | runs | steps | total reward (mean) | 95% CI | early reward/step | final reward/step "
-              "(last 10%) | 95% CI | t50 (steps) |",
-              "|---|---:|---:|---:|---|---:|---:|---|---:|"]
+              "(last 10%) | 95% CI | t50 (steps) |" + (" % of oracle [95% CI] |" if ceiling else ""),
+              "|---|---:|---:|---:|---|---:|---:|---|---:|" + ("---:|" if ceiling else "")]
     for name, s in report["agents"].items():
+        pct = ""
+        if ceiling:
+            ci = s.get("pct_of_oracle_ci95") or [None, None]
+            est = s.get("pct_of_oracle")
+            pct = " " + ("n/a (other run length)" if est is None else format_pct(
+                (est, math.nan if ci[0] is None else ci[0], math.nan if ci[1] is None else ci[1]))) + " |"
         lines.append(f"| {name} | {s['runs']} | {s['steps']} | {_num(s['total_mean'])} | {_ci(s['total_ci95'])} | "
                      f"{_num(s['early_per_step'], 4)} | {_num(s['last10_per_step'], 4)} | "
-                     f"{_ci(s['last10_ci95'], 4)} | {_num(s['t50_steps'], 0)} |")
+                     f"{_ci(s['last10_ci95'], 4)} | {_num(s['t50_steps'], 0)} |" + pct)
     lines += ["", "Definitions: " + "; ".join(f"**{k}**: {v}" for k, v in report["definitions"].items()), ""]
     sources = report.get("sources")
     if sources:
@@ -680,7 +713,9 @@ def register(subparsers) -> None:
                "name the ones to report. Verdict rule: a comparison A > B holds if the 95% "
                "CI of A - B lies above 0, does not hold if it lies below 0, else is inconclusive; a claim "
                "holds if all its tests hold and does not hold if any does not. Each verdict states the "
-               "runs x steps behind it, flagged when not the paper's 100 x 150,000.")
+               "runs x steps behind it, flagged when not the paper's 100 x 150,000. With the oracle's "
+               "runs among OUT (e.g. `horde run baselines --agents oracle`), the agents' table gets a "
+               "'% of oracle' column: mean total / the oracle's mean total x 100, bootstrap 95% CI.")
     p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
     p.add_argument("--format", choices=("markdown", "json"), default="markdown",
                    help="output format (default: markdown)")

@@ -40,8 +40,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
-from experiments.config import (PRESETS, SB3_AGENTS, ExperimentConfig, RunConfig, agent_kind, build_config,
-                                describe_fields, table_bytes, validate)
+from experiments.config import (ORACLE, PRESETS, SB3_AGENTS, ExperimentConfig, RunConfig, agent_kind,
+                                build_config, describe_fields, table_bytes, validate)
 from experiments.seeds import run_seed
 
 # Memory a worker needs besides the learner tables: interpreter, numpy, numba,
@@ -63,7 +63,8 @@ def execute_run(run_config: RunConfig, run: int, seed: int, out_dir: str | Path,
     Idempotent: if the run is already complete on disk it is not run again
     (a retried task or a duplicate submission costs nothing).  The agent's kind
     picks the loop: neoRL and Brownian motion experiments.jobs.run, ``mono-N<n>``
-    experiments.jobs.mono_run, ``dqn`` / ``ppo`` experiments.jobs.sb3.  ``cpu_seconds`` is
+    experiments.jobs.mono_run, ``dqn`` / ``ppo`` experiments.jobs.sb3, ``oracle``
+    experiments.jobs.oracle_run.  ``cpu_seconds`` is
     the CPU time of the run in this process, kernels compiled or loaded beforehand.
     """
     out_dir = Path(out_dir)
@@ -97,6 +98,13 @@ def _run_agent(rc: RunConfig, seed: int, checkpoint: bool):
 
         result = sb3.run(rc.game_params(), kind, getattr(rc, kind), rc.steps, seed)
         return result, float(result.cpu_seconds)
+    if kind == ORACLE:
+        from experiments.jobs import oracle_run
+
+        oracle_run.run(rc.game_params(), rc.oracle, 0, seed)  # compiles / loads the loop
+        c0 = time.process_time()
+        result = oracle_run.run(rc.game_params(), rc.oracle, rc.steps, seed)
+        return result, time.process_time() - c0
     if kind == "mono":
         from experiments.jobs import mono_run
 
@@ -141,6 +149,8 @@ def run_cost(agent: str, steps: int) -> float:
     # the (1 + cells / 8000) term is the cache misses of tables beyond the caches.
     if agent_kind(agent) in SB3_AGENTS:
         return steps * 1e-3  # about 100-260 s per 150,000 steps here (docs/baselines.md)
+    if agent_kind(agent) == ORACLE:
+        return steps * 2e-5  # its rollouts: about 3 s per 150,000 steps here (docs/baselines.md)
     cells = sum(n * n for n in agent_maps(agent))
     return steps * (0.7e-6 + 1.5e-9 * cells * (1.0 + cells / 8000.0))
 
@@ -448,7 +458,11 @@ swap_rewards_at and without: the control, same seeds) run as one sweep into OUT;
 Baselines (preset `baselines`, docs/baselines.md): mono-N<k> (always installed), dqn
 and ppo (Stable-Baselines3: pip install -e ".[baselines]"). Their fields are groups:
 --set dqn.learning_rate=5e-4, --set ppo.n_steps=512, --set mono.alpha=0.3, or a
-[dqn] table in TOML.
+[dqn] table in TOML. The ceiling `oracle` (always installed) is a controller that
+knows the board and learns nothing: it reads the game's fields and its own group
+oracle.* (--set oracle.horizon=40); it ignores the agents' fields (alpha, gamma, ...,
+mono.*, dqn.*, ppo.*) beside other agents, and refuses them when it runs alone;
+oracle.* without the oracle among the agents is refused.
 
 Ray: with no --address a fresh local instance is started (never one found via
 RAY_ADDRESS). On a cluster (pip install 'neorl-horde[cluster]'):

@@ -348,7 +348,38 @@ class HordePolicy:
         return float(q[2] - q[1]), float(q[3] - q[0])
 
 
-def play(env, policy: HordePolicy, steps: int, seed=None) -> np.ndarray:
+class OraclePolicy:
+    """The oracle (envs.waterworld.oracle) as a PettingZoo policy: it drives ``arbiter_0`` alone.
+
+    env: the horde env (read once, for its game parameters); params: the oracle's
+    ``experiments.baseline_config.OracleParams`` (default: its defaults). The oracle reads
+    the arbiter's observation (the game's) and, in :meth:`learn`, the arbiter's info
+    (``kind_rewards``: what pays next); it learns nothing, and the learners answer
+    nothing (the env records no action for them). Same interface as :class:`HordePolicy`:
+    ``reset``, ``act``, ``learn``; ``agent`` is the :class:`envs.waterworld.oracle.OracleAgent`.
+    """
+
+    def __init__(self, env, params=None):
+        from experiments.jobs.oracle_run import make_oracle
+
+        self.agent = make_oracle(env.params, params)
+        self.config = self.agent  # its ``name`` names the policy, as HordePolicy.config does
+        self.arrow = (0.0, 0.0)  # no Q_tot to draw
+
+    def reset(self, observations, infos=None) -> None:
+        """A new game: the oracle forgets the previous observation, reads what pays."""
+        self.agent.begin(None if infos is None else infos.get(ARBITER))
+
+    def act(self, observations) -> dict:
+        """``{arbiter_0: thrust}``: the oracle's thrust from the arbiter's observation."""
+        return {ARBITER: self.agent.act(observations[ARBITER])}
+
+    def learn(self, observations, rewards, infos) -> bool:
+        """Nothing to learn: reads the arbiter's info (``kind_rewards``); returns False."""
+        return self.agent.learn(None, None, None, infos[ARBITER])
+
+
+def play(env, policy: HordePolicy | OraclePolicy, steps: int, seed=None) -> np.ndarray:
     """Reset ``env`` with ``seed`` and let ``policy`` play ``steps`` steps; float64[steps] rewards.
 
     Stops early if every agent finishes (episodic ending or max_cycles).

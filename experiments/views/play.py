@@ -19,13 +19,22 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
 
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
-    config = AgentConfig(name=agent_name)
+    oracle = isinstance(agent_name, str) and agent_name.strip().lower() == "oracle"
+    config = None if oracle else AgentConfig(name=agent_name)
     env = WaterWorldEnv(render_mode=render_mode, grid=grid)
-    agent = make_agent(config, extent=env.params.extent, seed=seed)
-    obs, _ = env.reset(seed=seed)
+    if oracle:  # the controller that knows the board, with its default parameters
+        from experiments.jobs.oracle_run import make_oracle
+
+        agent = make_oracle(env)
+    else:
+        agent = make_agent(config, extent=env.params.extent, seed=seed)
+    name = agent.name
+    obs, info = env.reset(seed=seed)
+    if oracle:
+        agent.begin(info)
     total = good = bad = resets = 0
     t0 = time.perf_counter()
-    for _ in tqdm(range(steps), disable=not progress, desc=f"play {config.name}", unit="step"):
+    for _ in tqdm(range(steps), disable=not progress, desc=f"play {name}", unit="step"):
         action = agent.act(obs)
         nxt, reward, terminated, truncated, info = env.step(action)
         agent.learn(obs, action, nxt, info, reward=reward)
@@ -36,7 +45,7 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
         obs = nxt
     seconds = time.perf_counter() - t0
     env.close()
-    return {"agent": config.name, "steps": steps, "seed": seed, "reward": total, "good": good,
+    return {"agent": name, "steps": steps, "seed": seed, "reward": total, "good": good,
             "bad": bad, "resets": resets, "seconds": seconds, "steps_per_s": steps / seconds}
 
 
@@ -54,8 +63,9 @@ def register(sub) -> None:
         description="One agent plays WaterWorld step by step through the Gymnasium door; "
                     "prints the reward, the captures and the speed.")
     p.add_argument("--agent", default="brownian",
-                   help="brownian, N<k>, N<k>v<V>, O<m>, O<m>v<V> or a +-joined set such as "
-                        "N3+N7+N23+O11 (default brownian)")
+                   help="brownian, N<k>, N<k>v<V>, O<m>, O<m>v<V>, a +-joined set such as "
+                        "N3+N7+N23+O11, or oracle (the controller that knows the board; "
+                        "default brownian)")
     p.add_argument("--steps", type=int, default=10_000, help="steps to play (default 10,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
     p.add_argument("--render", choices=["human"], default=None,
