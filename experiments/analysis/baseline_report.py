@@ -26,7 +26,7 @@ import numpy as np
 from experiments import store
 from experiments.analysis.ceiling import ORACLE, format_pct, pct_of_oracle
 from experiments.baseline_config import GROUPS, TUNINGS
-from experiments.config import SB3_AGENTS, agent_kind
+from experiments.config import AGENT_FIELDS, SB3_AGENTS, ExperimentConfig, agent_kind
 from experiments.analysis.stats import mean_ci
 
 
@@ -63,8 +63,12 @@ def setting_of(cfg, agent: str) -> str:
         changed = [f"{k}={v}" for k, v in asdict(cfg.oracle).items()
                    if getattr(GROUPS["oracle"](), k) != v]
         return ", ".join(changed) or "default"
-    if kind == "neorl":
-        return f"alpha={cfg.alpha}, gamma={cfg.gamma}, epsilon={cfg.epsilon}, scale={cfg.scale}"
+    if kind == "neorl":  # the four fields of the paper's sweep, then any other one set
+        others = [f"{k}={getattr(cfg, k)}" for k in AGENT_FIELDS
+                  if k not in ("alpha", "gamma", "epsilon", "scale")
+                  and getattr(cfg, k) != getattr(ExperimentConfig(), k)]
+        return ", ".join([f"alpha={cfg.alpha}, gamma={cfg.gamma}, epsilon={cfg.epsilon}, "
+                          f"scale={cfg.scale}"] + others)
     return "-"
 
 

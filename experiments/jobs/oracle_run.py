@@ -21,7 +21,8 @@ import time
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import BAD, GOOD, PLAY_ON, decide, deal_board, kind_reward, set_swapped, write_observation
+from envs.waterworld.core import (BAD, GOOD, PLAY_ON, decide, deal_board, kind_reward, set_swapped,
+                                  write_observation)
 from envs.waterworld.oracle import OracleAgent, oracle_act, param_vector
 from envs.waterworld.params import GameParams
 from experiments.baseline_config import OracleParams

@@ -363,8 +363,6 @@ class OraclePolicy:
         from experiments.jobs.oracle_run import make_oracle
 
         self.agent = make_oracle(env.params, params)
-        self.config = self.agent  # its ``name`` names the policy, as HordePolicy.config does
-        self.arrow = (0.0, 0.0)  # no Q_tot to draw
 
     def reset(self, observations, infos=None) -> None:
         """A new game: the oracle forgets the previous observation, reads what pays."""

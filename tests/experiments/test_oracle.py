@@ -71,6 +71,10 @@ def test_agent_grammar_and_config():
     # beside another agent the agents' fields are that agent's, and the oracle ignores them
     config.build_config("baselines", overrides={"agents": ("oracle", "N3")}, set_items=["alpha=0.05"])
     assert "oracle.horizon" in batch.RUN_EPILOG and "refuses them when it runs alone" in batch.RUN_EPILOG
+    # results written before the group existed resume (a missing group reads as its defaults)
+    old = {k: v for k, v in config.ExperimentConfig().to_dict().items() if k != "oracle"}
+    assert config.diff_configs(old, config.ExperimentConfig().to_dict()) == []
+    assert config.diff_configs(old, config.apply(config.ExperimentConfig(), {"oracle.horizon": 9}).to_dict())
 
 
 @pytest.mark.parametrize("agents, item, match", [
@@ -152,6 +156,12 @@ def test_reports_give_the_percentage_of_the_oracle(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "% of oracle [95% CI] |" in text and "| oracle | default | 3 |" in text
     assert ceiling.format_pct(ceiling.pct_of_oracle(o, o)).startswith("100.0%")
+    # a neoRL setting names the fields set beyond the paper's four, so such runs get their own row
+    cfg = config.PRESETS["modalities"]
+    assert baseline_report.setting_of(cfg, "N7v3+O11v5") == "alpha=0.1, gamma=0.9, epsilon=0.0, scale=area"
+    assert baseline_report.setting_of(config.apply(cfg, {"object_vector_weight": 0.03}), "N7v3+O11v5").endswith(
+        ", object_vector_weight=0.03")
+    assert baseline_report.setting_of(config.apply(cfg, {"oracle.horizon": 9}), "oracle") == "horizon=9"
     # without the oracle's runs, no such column
     assert "% of oracle" not in report.to_markdown(report.build_report([_results(tmp_path / "n", ("brownian",))]))
 
