@@ -33,11 +33,11 @@ def pct_of_oracle(totals, oracle_totals) -> tuple[float, float, float]:
     return 100.0 * est, 100.0 * lo, 100.0 * hi
 
 
-def format_pct(pct: tuple[float, float, float]) -> str:
-    """``21.4% [20.6, 22.2]``; ``n/a`` when not estimable; no interval from a single run."""
+def format_pct(pct: tuple[float, float, float], missing: str = "n/a") -> str:
+    """``21.4% [20.6, 22.2]``; ``missing`` when not estimable; no interval from a single run."""
     est, lo, hi = pct
     if not math.isfinite(est):
-        return "n/a"
+        return missing
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return f"{est:.1f}%"
     return f"{est:.1f}% [{lo:.1f}, {hi:.1f}]"
