@@ -78,7 +78,7 @@ class OracleParams:
     """Strength of the push away from a creep that costs, against the pursuit's unit aim, >= 0."""
     repulsion_range: float = 80.0
     """Pixels within which a creep that costs pushes the pursuit away, > 0."""
-    distance_cost: float = 0.01
+    distance_cost: float = 0.03
     """Score lost per pixel between the body and its target at a rollout's end, >= 0."""
     motion: bool = True
     """Estimate each creep's velocity from the previous observation (else creeps stand still)."""
