@@ -16,6 +16,7 @@ COMMAND_MODULES = [
     "experiments.jobs.reproduce",
     "experiments.views.plots",
     "experiments.analysis.report",
+    "experiments.analysis.compare",
     "experiments.jobs.bench",
     "experiments.views.play",
     "experiments.views.inspection",
@@ -23,7 +24,9 @@ COMMAND_MODULES = [
     "experiments.jobs.pettingzoo_demo",
     "experiments.jobs.sweep",
     "experiments.jobs.ablate",
+    "experiments.jobs.unlearning",
     "experiments.analysis.baseline_report",
+    "experiments.analysis.blocks",
 ]
 
 

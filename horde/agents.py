@@ -27,12 +27,20 @@ import numpy as np
 from envs.waterworld.rngbox import BoxedRng
 from horde import arbiter, learners
 from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
+from horde.learners import schedule_code, schedule_params
 from horde.maps import Board, MapArrays
-from horde.modality import MapSpec, maps_name, parse_maps
+from horde.modality import MapSpec, maps_name, parse_maps, with_keep
 from horde.nres import MapSet
 from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 BROWNIAN = "brownian"
+ALPHA_MIN = 0.001
+"""Default floor of the ``visits`` step-size schedule (chosen on the selection seed,
+docs/long-runs.md)."""
+ALPHA_POWER = 1.0
+"""Default exponent of the ``visits`` step-size schedule (chosen on the selection seed)."""
+ALPHA_DELAY = 10.0
+"""Default n₀ of the ``visits`` step-size schedule (chosen on the selection seed)."""
 
 
 class LearnOn(str, enum.Enum):
@@ -90,7 +98,8 @@ class AgentConfig:
     terminate: bool = True
     """Horde-style termination: a learner's episode ends on every step whose move ends in its cell."""
     scale: str = "area"
-    """Weight of a map in Q_tot: ``area`` (N², the paper), ``n`` (N) or ``one`` (1)."""
+    """Weight of a map in Q_tot: ``area`` (its receptive field, the board's area over a cell's:
+    N² for place maps, the paper), ``n`` (its square root: N) or ``one`` (1)."""
     epsilon: float = 0.0
     """Probability of a uniformly random thrust instead of the greedy one, in [0, 1]."""
     velocity_max: float = VELOCITY_MAX
@@ -105,6 +114,23 @@ class AgentConfig:
     least mean squares of each step's reward on its captures by kind; docs/moving-rewards.md)."""
     priority_rate: float = PRIORITY_RATE
     """LMS rate of ``learned`` priorities, in (0, 1] (unused otherwise)."""
+    object_vector_keep: int = 0
+    """Learners an object-vector map ``O<m>`` keeps: those whose target lies within this many
+    cells of the centre on both axes ((2k + 1)² of them). 0: the centre learner alone, the one
+    the arbiter reads (every decision is the same whatever is kept); (m - 1) / 2 or more: all m²,
+    for ``horde inspect`` of the others. Ignored by other maps."""
+    alpha_schedule: str = "constant"
+    """Step size of each update: ``constant`` (α, every update) or ``visits``
+    (``max(alpha_min, α · (1 + (n − 1) / alpha_delay)^−alpha_power)``, n the number of updates
+    of that (state, thrust) in that map so far, this one included; with alpha_delay = 1 it is
+    ``max(alpha_min, α · n^−alpha_power)``; horde.learners.step_size)."""
+    alpha_min: float = ALPHA_MIN
+    """Floor of the ``visits`` schedule's step size, in [0, alpha] (unused by ``constant``)."""
+    alpha_power: float = ALPHA_POWER
+    """Exponent of the ``visits`` schedule, in (0, 1] (unused by ``constant``)."""
+    alpha_delay: float = ALPHA_DELAY
+    """n₀ of the ``visits`` schedule, >= 1: the updates of a pair over which its α stays near α
+    before it decays (1: from the second update on; unused by ``constant``)."""
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -148,6 +174,24 @@ class AgentConfig:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "priority_rate",
                            _real("priority_rate", self.priority_rate, 0.0, 1.0, lo_open=True))
+        keep = self.object_vector_keep
+        if isinstance(keep, bool) or not isinstance(keep, (int, np.integer)) or keep < 0:
+            raise ValueError(f"AgentConfig.object_vector_keep={keep!r}: must be an int >= 0 "
+                             "(cells around the centre whose learners an object-vector map "
+                             "keeps; 0: the centre learner alone)")
+        object.__setattr__(self, "object_vector_keep", int(keep))
+        try:
+            schedule_code(self.alpha_schedule)
+        except ValueError as exc:
+            raise ValueError(f"AgentConfig.{exc}") from None
+        object.__setattr__(self, "alpha_power",
+                           _real("alpha_power", self.alpha_power, 0.0, 1.0, lo_open=True))
+        object.__setattr__(self, "alpha_min", _real("alpha_min", self.alpha_min, 0.0, 1.0))
+        object.__setattr__(self, "alpha_delay", _real("alpha_delay", self.alpha_delay, 1.0, 1e12))
+        if self.alpha_schedule != "constant" and self.alpha_min > self.alpha:
+            raise ValueError(f"AgentConfig.alpha_min={self.alpha_min!r} is above "
+                             f"alpha={self.alpha!r}: the {self.alpha_schedule} schedule's floor "
+                             "must be in [0, alpha]")
 
     @property
     def is_brownian(self) -> bool:
@@ -155,8 +199,10 @@ class AgentConfig:
 
     @property
     def maps(self) -> tuple[MapSpec, ...]:
-        """The maps (horde.modality.MapSpec); () for brownian."""
-        return () if self.is_brownian else parse_maps(self.name)
+        """The maps (horde.modality.MapSpec, each keeping ``object_vector_keep``'s learners);
+        () for brownian."""
+        return () if self.is_brownian else with_keep(parse_maps(self.name),
+                                                    self.object_vector_keep)
 
     @property
     def resolutions(self) -> tuple[int, ...]:
@@ -229,7 +275,8 @@ class NeoRLAgent:
     """A horde of Q-learners on NRES maps (any modalities), steered by superposition.
 
     maps: e.g. "N3+N7+N23", "N3+N7v3", (3, 7, 23) or MapSpecs; alpha, gamma, terminate,
-    scale, epsilon, velocity_max, object_vector_weight: see AgentConfig; extent: (W − 2r, H − 2r), the
+    scale, epsilon, velocity_max, object_vector_weight, object_vector_keep: see AgentConfig
+    (the keep applies to every map given, overriding a MapSpec's own); extent: (W − 2r, H − 2r), the
     square the player lives in (``GameParams.extent``; a GameParams or an env is taken
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
     eoi_weights: the initial priorities (w_GOOD, w_BAD), the reward of each creep kind
@@ -250,13 +297,19 @@ class NeoRLAgent:
                  rng: np.random.Generator | None = None, eoi_weights=None,
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
                  learn_on="step", radius=None, object_vector_weight=1.0,
-                 priorities="static", priority_rate=PRIORITY_RATE):
-        self.mapset = MapSet(resolutions, _board_extent(extent))
-        self.config = AgentConfig(name=self.mapset.name, alpha=alpha, gamma=gamma,
+                 priorities="static", priority_rate=PRIORITY_RATE, object_vector_keep=0,
+                 alpha_schedule="constant", alpha_min=ALPHA_MIN, alpha_power=ALPHA_POWER,
+                 alpha_delay=ALPHA_DELAY, counts: np.ndarray | None = None):
+        name = MapSet(resolutions, _board_extent(extent)).name
+        self.config = AgentConfig(name=name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
                                   velocity_max=velocity_max, learn_on=learn_on,
                                   object_vector_weight=object_vector_weight,
-                                  priorities=priorities, priority_rate=priority_rate)
+                                  priorities=priorities, priority_rate=priority_rate,
+                                  object_vector_keep=object_vector_keep,
+                                  alpha_schedule=alpha_schedule, alpha_min=alpha_min,
+                                  alpha_power=alpha_power, alpha_delay=alpha_delay)
+        self.mapset = MapSet(self.config.maps, _board_extent(extent))
         self.specs = self.mapset.specs
         self.resolutions = self.mapset.resolutions
         self.extent = self.mapset.extent
@@ -285,11 +338,23 @@ class NeoRLAgent:
             if not tables.flags.writeable:
                 raise ValueError("tables must be writeable")
             self.q = tables
-        self.scales = arbiter.map_scales(self.specs, self.config.scale)
+        self.scales = arbiter.map_scales(self.specs, self.config.scale, self.arrays.board)
         for m, sp in enumerate(self.specs):
             if sp.prefix == "O":  # the object-vector maps' weight against the place maps
                 self.scales[m] *= self.config.object_vector_weight
         self.alpha32 = np.float32(self.config.alpha)
+        self.schedule_code = schedule_code(self.config.alpha_schedule)
+        self.schedule_params = schedule_params(self.config.alpha, self.config.alpha_min,
+                                               self.config.alpha_power, self.config.alpha_delay)
+        shape = learners.visit_counts(self.specs).shape
+        if counts is None:
+            self.counts = np.zeros(shape, dtype=np.int64)
+        else:
+            if (not isinstance(counts, np.ndarray) or counts.dtype != np.int64
+                    or counts.shape != shape or not counts.flags.c_contiguous):
+                raise ValueError(f"counts must be a C-contiguous int64{list(shape)} array for "
+                                 f"{self.mapset.name}")
+            self.counts = counts if counts.flags.writeable else counts.copy()
         self.gamma32 = np.float32(self.config.gamma)
         if eoi_weights is None:
             eoi_weights = (0.0, 0.0) if self.config.priorities == "learned" else (1.0, -1.0)
@@ -300,7 +365,7 @@ class NeoRLAgent:
         self.rng = _check_rng(rng, seed)
         self.steps = 0
         # Scratch buffers shared with the kernels: no allocation per step.
-        self._y = np.zeros(self.arrays.max_targets, dtype=np.float32)
+        self._y = np.zeros(self.arrays.max_learners, dtype=np.float32)
         self._qtot = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
         self._boxed = BoxedRng()  # self.rng, boxed for the per-step kernel (envs.waterworld.rngbox)
         self._st, self._kt, self._nst = self.arrays.stream_buffers()  # at decision time
@@ -371,9 +436,21 @@ class NeoRLAgent:
         return self.specs[self._map_pos(map_)]
 
     def table(self, map_) -> np.ndarray:
-        """float32[S, 4, K] = Q[s, a, k] of a map named "N7" / "N7v3" or 7 (a view)."""
+        """float32[S, 4, K] = Q[s, a, j] of a map named "N7" / "N7v3" or 7 (a view); column j
+        is the learner aimed at target ``spec(map).learners[j]`` (j itself for place maps)."""
         m = self._map_pos(map_)
         return learners.map_table(self.q, self.qoff, m, self.specs[m])
+
+    def visits(self, map_) -> np.ndarray:
+        """int64[S, 4]: how many updates each (state, thrust) of a map has had (a view).
+
+        All learners of a map update on the same transitions, so one count per map and
+        state-thrust; the ``visits`` step-size schedule keeps and reads it
+        (horde.learners.visit). Under ``constant`` nothing is counted: it stays 0.
+        """
+        m = self._map_pos(map_)
+        s_ = self.specs[m].num_states
+        return self.counts[m, : s_ * learners.NUM_THRUSTS].reshape(s_, learners.NUM_THRUSTS)
 
     def learner(self, learner) -> np.ndarray:
         """float32[S, 4] = Q_k[s, a] of one learner (``learner_<i>``, ``N7[r,c]`` or int; a view)."""
@@ -581,7 +658,8 @@ class NeoRLAgent:
         learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, self._kt, a,
                                  self._st_t, self._kt_t, self._nst_t, self.alpha32, self.gamma32,
                                  self.config.terminate, self._y,
-                                 self.config.learn_on == LearnOn.CELL_CHANGE)
+                                 self.config.learn_on == LearnOn.CELL_CHANGE, self.counts,
+                                 self.schedule_code, self.schedule_params)
         self.steps += 1
         return True
 
@@ -610,7 +688,15 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       eoi_weights=eoi_weights,
                       velocity_max=config.velocity_max, num_eois=num_eois,
                       learn_on=config.learn_on, object_vector_weight=config.object_vector_weight,
-                      priorities=config.priorities, priority_rate=config.priority_rate)
+                      priorities=config.priorities, priority_rate=config.priority_rate,
+                      object_vector_keep=config.object_vector_keep,
+                      **schedule_kwargs(config))
+
+
+def schedule_kwargs(config: AgentConfig) -> dict:
+    """The step-size schedule's keyword arguments of NeoRLAgent, from a config."""
+    return {"alpha_schedule": config.alpha_schedule, "alpha_min": config.alpha_min,
+            "alpha_power": config.alpha_power, "alpha_delay": config.alpha_delay}
 
 
 def initial_priorities(config: AgentConfig, params=None) -> tuple[float, float]:

@@ -3,10 +3,13 @@
 A checkpoint travels between people and clusters, so it is plain arrays and
 JSON, read with ``np.load(..., allow_pickle=False)`` and nothing else:
 ``tables`` (the agent's flat float32 buffer, every map's ``Q[s, a, k]`` in map
-order, see horde.learners) and ``metadata`` (a JSON string: format, format
+order, see horde.learners), ``counts`` (int64[M, 4 S]: each map's number of updates
+per (state, thrust), which the ``visits`` step-size schedule reads) and ``metadata`` (a JSON string: format, format
 version, package version, agent name and maps, hyper-parameters, extent, radius, EoI
 weights (the current priorities w, learned or told: kept), steps seen, the generator's
-state, and a CRC-32 of the tables).
+state, and CRC-32s of the tables and counts). Files of versions 1 and 2 hold no
+counts: they load with zero counts (they were written by agents whose step size was
+the constant α, the only schedule then, and their config reads as ``constant``).
 Anything else — a truncated download, flipped bytes, some other .npz — is
 refused with :class:`CheckpointError` (a ValueError) saying what is wrong.
 Nothing is written over an existing file unless ``overwrite=True``; the file
@@ -25,12 +28,15 @@ from pathlib import Path
 import numpy as np
 
 from horde import __version__
-from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent
-from horde.learners import table_offsets
+from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent, schedule_kwargs
+from horde.learners import table_offsets, visit_counts
 from horde.modality import as_specs
 
 FORMAT = "horde-checkpoint"
-FORMAT_VERSION = 2  # 2: maps by name ("N7v3"), velocity_max in the agent config; 1 read too
+FORMAT_VERSION = 3  # 3: visit counts; 2: maps by name ("N7v3"), velocity_max; 1, 2 read too
+# An agent config without ``object_vector_keep`` (any version) was saved when an object-vector
+# map held all m² learners and was scaled by m²: it loads keeping all of them, its m² scale
+# carried into ``object_vector_weight`` (``_former_scale``).
 _CRC_CHUNK = 1 << 24  # floats per crc32 chunk: memoryviews, never a copy of 1 GB
 
 
@@ -81,10 +87,13 @@ def metadata(agent) -> dict:
         "eoi_weights": weights,
         "steps": int(agent.steps),
         "rng_state": agent.rng.bit_generator.state,
-        "table_layout": ("flat float32; map m: Q[s, a, k] of shape (states, 4, targets), C order "
-                         "(N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: (m^2, 4, "
-                         "m^2); O<m>v<V>: (m^2 V^2, 4, m^2))"),
+        "table_layout": ("flat float32; map m: Q[s, a, j] of shape (states, 4, learners), C "
+                         "order (N<n>: (N^2, 4, N^2); N<n>v<V>: (N^2 V^2, 4, N^2); O<m>: "
+                         "(m^2, 4, w^2), O<m>v<V>: (m^2 V^2, 4, w^2), w = 2 min(keep, (m-1)/2) "
+                         "+ 1 with keep = agent.object_vector_keep: the learners of the w x w "
+                         "targets around the centre, row-major)"),
         "tables_crc32": None,
+        "counts_crc32": None,
     }
 
 
@@ -95,7 +104,9 @@ def save(agent, path, overwrite: bool = False) -> Path:
         raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
     meta = metadata(agent)
     q = agent.q if isinstance(agent, NeoRLAgent) else np.zeros(0, dtype=np.float32)
+    counts = agent.counts if isinstance(agent, NeoRLAgent) else np.zeros((0, 4), dtype=np.int64)
     meta["tables_crc32"] = _crc32(q)
+    meta["counts_crc32"] = _crc32(counts)
     text = json.dumps(meta, sort_keys=True)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = _create_temp(path.parent, path.name + ".", ".tmp")
@@ -103,7 +114,7 @@ def save(agent, path, overwrite: bool = False) -> Path:
         with os.fdopen(fd, "wb") as f:
             # A file object keeps np.savez from appending ".npz"; uncompressed, so
             # the tables stream out in chunks (no second 1 GB buffer for N90).
-            np.savez(f, tables=q, metadata=np.array(text))
+            np.savez(f, tables=q, counts=counts, metadata=np.array(text))
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -121,11 +132,12 @@ def _read(path: Path):
     try:
         with np.load(path, allow_pickle=False) as z:
             names = set(z.files)
-            if names != {"tables", "metadata"}:
+            if names not in ({"tables", "metadata"}, {"tables", "counts", "metadata"}):
                 raise CheckpointError(f"{path}: not a horde checkpoint (arrays {sorted(names)}, "
-                                      "expected 'tables' and 'metadata')")
+                                      "expected 'tables', 'counts' and 'metadata')")
             text = z["metadata"]
             tables = z["tables"]
+            counts = z["counts"] if "counts" in names else None
     except CheckpointError:
         raise
     except FileNotFoundError:
@@ -138,7 +150,29 @@ def _read(path: Path):
         meta = json.loads(str(text))
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: metadata is not valid JSON ({exc})") from None
-    return meta, tables
+    return meta, tables, counts
+
+
+def _former_scale(config: AgentConfig, extent, radius) -> AgentConfig:
+    """The config of a file saved before ``object_vector_keep``, steering as it did then.
+
+    Those files scaled an object-vector map ``O<m>`` by m² (``area``) or m (``n``); today's
+    code scales it by its receptive field, ``(ex m / 2E_x)(ey m / 2E_y)``, or its square root. The
+    ratio, ``4 E_x E_y / (ex ey)`` (its root for ``n``), is the same for every m, so it moves
+    into ``object_vector_weight`` (equal up to the rounding of one product).
+    """
+    if config.scale == "one" or not any(sp.prefix == "O" for sp in config.maps):
+        return config
+    from dataclasses import replace
+
+    from horde.maps import Board
+
+    board = Board(extent, radius=radius)
+    e_x, e_y = board.ex + board.radius, board.ey + board.radius
+    ratio = 4.0 * e_x * e_y / (board.ex * board.ey)
+    if config.scale == "n":
+        ratio = ratio ** 0.5
+    return replace(config, object_vector_weight=config.object_vector_weight * ratio)
 
 
 def load(path):
@@ -150,7 +184,7 @@ def load(path):
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint at {path}")
-    meta, tables = _read(path)
+    meta, tables, counts = _read(path)
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a horde checkpoint (format {meta.get('format') if isinstance(meta, dict) else None!r})")
     version = meta.get("format_version")
@@ -158,7 +192,14 @@ def load(path):
         raise CheckpointError(f"{path}: checkpoint format version {version!r} not supported "
                               f"(this horde {__version__} reads versions 1..{FORMAT_VERSION})")
     try:
-        config = AgentConfig.from_dict(meta["agent"])
+        fields = dict(meta["agent"])
+        former = "object_vector_keep" not in fields
+        if former:
+            # written when an object-vector map kept all m² learners
+            ov = [sp.n for sp in AgentConfig(name=fields.get("name", "brownian")).maps
+                  if sp.prefix == "O"]
+            fields["object_vector_keep"] = max(ov, default=1) // 2
+        config = AgentConfig.from_dict(fields)
         # version 1 listed place maps by resolution, version 2 lists every map by name
         maps = tuple(sp.key for sp in as_specs(meta["maps"])) if meta["maps"] else ()
         steps = int(meta["steps"])
@@ -176,6 +217,19 @@ def load(path):
         raise CheckpointError(f"{path}: tables hold {tables.size} floats, {config.name} needs {expected}")
     if _crc32(tables) != crc:
         raise CheckpointError(f"{path}: tables do not match their checksum (corrupt file)")
+    if (counts is None) != (version < 3):
+        raise CheckpointError(f"{path}: a version {version} checkpoint "
+                              f"{'without' if counts is None else 'with'} visit counts")
+    if counts is not None:
+        if counts.dtype != np.int64 or counts.ndim != 2:
+            raise CheckpointError(f"{path}: counts must be an int64[M, 4 S] array, got "
+                                  f"{counts.dtype}{list(counts.shape)}")
+        try:
+            counts_crc = int(meta["counts_crc32"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
+        if _crc32(np.ascontiguousarray(counts)) != counts_crc:
+            raise CheckpointError(f"{path}: counts do not match their checksum (corrupt file)")
     rng = np.random.Generator(np.random.PCG64())
     try:
         rng.bit_generator.state = rng_state
@@ -193,6 +247,8 @@ def load(path):
             raise CheckpointError(f"{path}: bad metadata ({type(exc).__name__}: {exc})") from None
         if not tables.flags.writeable:
             tables = tables.copy()
+        if former:
+            config = _former_scale(config, extent, radius)
         agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                            terminate=config.terminate, scale=config.scale,
                            epsilon=config.epsilon, extent=extent, rng=rng,
@@ -200,6 +256,19 @@ def load(path):
                            velocity_max=config.velocity_max, radius=radius,
                            learn_on=config.learn_on,
                            object_vector_weight=config.object_vector_weight,
-                           priorities=config.priorities, priority_rate=config.priority_rate)
+                           priorities=config.priorities, priority_rate=config.priority_rate,
+                           object_vector_keep=config.object_vector_keep,
+                           **schedule_kwargs(config), counts=_counts_for(path, counts, config))
     agent.steps = steps
     return agent
+
+
+def _counts_for(path: Path, counts, config: AgentConfig) -> np.ndarray:
+    """The agent's visit counts from the file (zeros for files before version 3), shape checked."""
+    shape = visit_counts(config.maps).shape
+    if counts is None:
+        return np.zeros(shape, dtype=np.int64)
+    if counts.shape != shape:
+        raise CheckpointError(f"{path}: counts have shape {list(counts.shape)}, {config.name} "
+                              f"needs {list(shape)}")
+    return np.ascontiguousarray(counts)
