@@ -685,6 +685,12 @@ def ablation_to_markdown(rep: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _renamed(row: Mapping[str, Any], agent: str) -> str:
+    """The name the paper's agent ``agent`` runs under in an ablation row (its cause's rename)."""
+    rename = AGENT_TRANSFORMS.get(row.get("cause", ""))
+    return rename[0](agent) if rename else agent
+
+
 def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
     """Two panels per cause: claim 5's ratio (with the paper's band) and the single resolutions' totals."""
     import matplotlib
@@ -712,7 +718,9 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
                        label=label if yi == y[0] else None)
     a.axvline(1.0, color="grey", lw=0.8, ls=":")
     a.set_xlabel("claim 5: total(N3+N7+N23) / total(N7)\n(95% CI; band: the paper's 3.5 ± 25%)")
-    a.set_yticks(y, names)
+    # A cause that renames the agents (velocity: N<n> -> N<n>v3) says so in its label.
+    a.set_yticks(y, [f"{n}\n(agents {_renamed(r, 'N10')} … {_renamed(r, 'N90')})"
+                     if _renamed(r, "N10") != "N10" else n for n, r in zip(names, rows)])
     a.set_xlim(0, 4.6)
     a.legend(loc="lower right", fontsize=7)
     mat = np.full((len(rows), len(SINGLE)), np.nan)
@@ -735,9 +743,9 @@ def plot_ablation(rep: Mapping[str, Any], path: str | Path) -> Path:
     b.axvline(SINGLE.index("N50") - 0.5, color="w", lw=0.8)
     b.axvline(SINGLE.index("N50") + 0.5, color="w", lw=0.8)
     b.set_xlabel("experiment 1: total per run, boxed: the best\n(colour: / the best; the paper: N50 best)")
-    fig.colorbar(im, ax=b, fraction=0.04)
+    fig.colorbar(im, ax=b, fraction=0.04).set_label("total / the row's best total", fontsize=8)
     e = next(iter(rep["experiments"].values()))
-    fig.suptitle(f"Candidate causes one at a time ({e.get('runs')} runs × {e.get('steps'):,} decisions "
+    fig.suptitle(f"Candidate causes, one at a time and in the pairs named ({e.get('runs')} runs × {e.get('steps'):,} decisions "
                  "per agent and cause)", fontsize=10)
     fig.tight_layout()
     path = Path(path)
