@@ -56,3 +56,33 @@ def test_rules_give_ples_recorded_counts_and_its_commit():
         for key in fidelity.COUNTS:
             mean, se = ref[key]
             assert f"{mean:.2f} ± {se:.2f}" in rules, (width, fps, key)
+
+
+def _flat(path: Path) -> str:
+    return " ".join(path.read_text(encoding="utf-8").split())
+
+
+def test_reproduction_credits_the_paper_only_with_what_it_states():
+    # method.md lists termination and tie-breaking among the choices made where the paper is
+    # silent, so the setting table must not give "paper" as their source.
+    rows = [line.split("|")[1:-1] for line in (ROOT / "docs" / "reproduction.md").read_text(
+        encoding="utf-8").splitlines() if line.startswith("| ")]
+    table = {r[0].strip(): r[-1].strip() for r in rows if len(r) == 3}
+    assert "paper is silent" in table["termination"] and "paper is silent" in table["ties, exploration"]
+    for what, src in table.items():
+        assert not (src.startswith("paper") and re.search(r"terminat|tie", what)), what
+    assert "termination" not in table["learners"] and "tie" not in table["arbiter"]
+    method = _flat(ROOT / "docs" / "method.md")
+    assert "where the paper is silent" in method and "termination on" in method
+
+
+def test_reproduction_time_is_the_same_in_readme_and_reproduction():
+    readme, repro = _flat(ROOT / "README.md"), _flat(ROOT / "docs" / "reproduction.md")
+    full = re.search(r"Without `--quick` it runs 100 runs per agent, in about (\d+) minutes", readme)
+    own = re.search(r"Reproduce everything on a 2-core laptop \(about (\d+) minutes", repro)
+    assert full and own and full.group(1) == own.group(1)
+
+
+def test_the_readme_says_which_seed_chose_and_which_reports():
+    readme = _flat(ROOT / "README.md")
+    assert "selection seed (`--seed 1`)" in readme and "evaluation seed (`--seed 0`)" in readme
