@@ -261,7 +261,11 @@ def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
     W, H, r = params.width, params.height, params.radius
     ex, ey = params.extent
     fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    ax.add_patch(Rectangle((0, 0), W, H, fill=False, color="black", lw=1))
+    # One frame of reference, the game's own: every position as the game stores it and the
+    # learners read it (docs/waterworld-rules.md, "State"). The player's positions fill its
+    # square [0, W-2r] x [0, H-2r], which the map tiles; creep centres lie in [r, W-r] x [r, H-r]
+    # (dashed), mapped into the same cells by the same formula, clipped at the last row/column.
+    ax.add_patch(Rectangle((r, r), W - 2 * r, H - 2 * r, fill=False, color="grey", lw=1, ls="--"))
     for k in range(n + 1):  # the N x N map tiles the player's square [0, W-2r] x [0, H-2r]
         ax.plot([k * ex / n] * 2, [0, ey], color="steelblue", lw=0.8)
         ax.plot([0, ex], [k * ey / n] * 2, color="steelblue", lw=0.8)
@@ -279,15 +283,18 @@ def plot_discretization(out_dir: Path, n: int = 5, seed: int = 3) -> list[Path]:
     ax.arrow(player[0], player[1], player[2] * dt_arrow, player[3] * dt_arrow, color="navy", **arrow)
     ax.plot([], [], "o", color="tab:green", label="GOOD creep (+1)")
     ax.plot([], [], "o", color="tab:red", label="BAD creep (-1)")
-    ax.plot([], [], "o", color="navy", label="agent (its N5 cell shaded)")
+    ax.plot([], [], "o", color="navy", label=f"agent (its N{n} cell shaded)")
+    ax.plot([], [], "-", color="steelblue", label="the map: the player's positions")
+    ax.plot([], [], "--", color="grey", label="creep centres' range")
     ax.set_xlim(-r, W + r)
     ax.set_ylim(H + r, -r)  # screen coordinates: y grows downwards, as in the game
     ax.set_aspect("equal")
     ax.set_xlabel("x (pixels)")
     ax.set_ylabel("y (pixels)")
-    ax.set_title(f"NRES discretization: N{n} map ({n * n} cells); arrows: velocity x {dt_arrow} s",
-                 fontsize=10)
+    ax.set_title(f"NRES discretization: N{n} map ({n * n} cells), positions as the game stores them;\n"
+                 f"arrows: velocity x {dt_arrow} s", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=7)
+    fig.tight_layout()
     return _save(fig, out_dir, "discretization")
 
 
