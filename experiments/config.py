@@ -45,6 +45,7 @@ GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_ba
                "reward_win", "noop", "frame_skip", "swap_rewards_at")
 AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
                 "object_vector_weight", "priorities", "priority_rate", "object_vector_keep",
+                "bad_scale",
                 "alpha_schedule", "alpha_min", "alpha_power", "alpha_delay")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
@@ -99,6 +100,8 @@ class RunParameters:
     """The agent's EoI weights: ``static`` (the rewards at the start, fixed), ``oracle`` (the rewards paid now, told by the game) or ``learned`` (LMS on the reward; docs/moving-rewards.md)."""
     priority_rate: float = 1.0
     """LMS rate of learned priorities, in (0, 1] (chosen on seed 1: docs/moving-rewards.md)."""
+    bad_scale: float = 1.0
+    """Factor on a BAD creep's static priority in the arbiter's sum, in [0, 100] (1: its reward, the method's rule; docs/long-runs.md)."""
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
     alpha_schedule: str = "constant"
@@ -548,6 +551,9 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("learn_on", cfg.learn_on in LEARN_ON, f"must be one of {', '.join(LEARN_ON)}"),
         ("priorities", cfg.priorities in PRIORITIES, f"must be one of {', '.join(PRIORITIES)}"),
         ("priority_rate", 0.0 < cfg.priority_rate <= 1.0, "must be in (0, 1]"),
+        ("bad_scale", 0.0 <= cfg.bad_scale <= 100.0, "must be in [0, 100]"),
+        ("bad_scale", cfg.bad_scale == 1.0 or cfg.priorities == "static",
+         f"applies to static priorities only (priorities={cfg.priorities!r}); use bad_scale=1"),
         ("object_vector_keep", cfg.object_vector_keep >= 0,
          "must be an integer >= 0 (0: the centre learner alone)"),
         ("swap_rewards_at", cfg.swap_rewards_at is None or cfg.swap_rewards_at >= 0,

@@ -114,6 +114,11 @@ class AgentConfig:
     least mean squares of each step's reward on its captures by kind; docs/moving-rewards.md)."""
     priority_rate: float = PRIORITY_RATE
     """LMS rate of ``learned`` priorities, in (0, 1] (unused otherwise)."""
+    bad_scale: float = 1.0
+    """Factor on the ``static`` priority of a BAD creep, in [0, 100]: the arbiter weighs it
+    ``bad_scale`` × its reward (1: the reward itself, the method's rule). A lever on the
+    repulsion of BAD creeps that pins long runs to the walls (docs/long-runs.md); ``static``
+    priorities only."""
     object_vector_keep: int = 0
     """Learners an object-vector map ``O<m>`` keeps: those whose target lies within this many
     cells of the centre on both axes ((2k + 1)² of them). 0: the centre learner alone, the one
@@ -174,6 +179,11 @@ class AgentConfig:
             raise ValueError(f"AgentConfig.{exc}") from None
         object.__setattr__(self, "priority_rate",
                            _real("priority_rate", self.priority_rate, 0.0, 1.0, lo_open=True))
+        object.__setattr__(self, "bad_scale", _real("bad_scale", self.bad_scale, 0.0, 100.0))
+        if self.bad_scale != 1.0 and self.priorities != "static":
+            raise ValueError(f"AgentConfig.bad_scale={self.bad_scale!r} with "
+                             f"priorities={self.priorities!r}: the factor applies to static "
+                             "priorities only (use priorities=static, or bad_scale=1)")
         keep = self.object_vector_keep
         if isinstance(keep, bool) or not isinstance(keep, (int, np.integer)) or keep < 0:
             raise ValueError(f"AgentConfig.object_vector_keep={keep!r}: must be an int >= 0 "
@@ -298,6 +308,7 @@ class NeoRLAgent:
                  tables: np.ndarray | None = None, velocity_max=VELOCITY_MAX, num_eois=8,
                  learn_on="step", radius=None, object_vector_weight=1.0,
                  priorities="static", priority_rate=PRIORITY_RATE, object_vector_keep=0,
+                 bad_scale=1.0,
                  alpha_schedule="constant", alpha_min=ALPHA_MIN, alpha_power=ALPHA_POWER,
                  alpha_delay=ALPHA_DELAY, counts: np.ndarray | None = None):
         name = MapSet(resolutions, _board_extent(extent)).name
@@ -306,7 +317,7 @@ class NeoRLAgent:
                                   velocity_max=velocity_max, learn_on=learn_on,
                                   object_vector_weight=object_vector_weight,
                                   priorities=priorities, priority_rate=priority_rate,
-                                  object_vector_keep=object_vector_keep,
+                                  object_vector_keep=object_vector_keep, bad_scale=bad_scale,
                                   alpha_schedule=alpha_schedule, alpha_min=alpha_min,
                                   alpha_power=alpha_power, alpha_delay=alpha_delay)
         self.mapset = MapSet(self.config.maps, _board_extent(extent))
@@ -689,7 +700,7 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       velocity_max=config.velocity_max, num_eois=num_eois,
                       learn_on=config.learn_on, object_vector_weight=config.object_vector_weight,
                       priorities=config.priorities, priority_rate=config.priority_rate,
-                      object_vector_keep=config.object_vector_keep,
+                      object_vector_keep=config.object_vector_keep, bad_scale=config.bad_scale,
                       **schedule_kwargs(config))
 
 
@@ -708,6 +719,8 @@ def initial_priorities(config: AgentConfig, params=None) -> tuple[float, float]:
     if config.priorities == "learned":
         return 0.0, 0.0
     rg, rb = (float(params.reward_good), float(params.reward_bad)) if params is not None else (1.0, -1.0)
+    if config.bad_scale != 1.0:  # static only (AgentConfig refuses it with other priorities)
+        rb = rb * config.bad_scale
     swapped0 = config.priorities == "oracle" and params is not None and \
         getattr(params, "swapped", lambda steps: False)(0)
     return (rb, rg) if swapped0 else (rg, rb)

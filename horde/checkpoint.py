@@ -258,7 +258,7 @@ def load(path):
                            object_vector_weight=config.object_vector_weight,
                            priorities=config.priorities, priority_rate=config.priority_rate,
                            object_vector_keep=config.object_vector_keep,
-                           **schedule_kwargs(config), counts=_counts_for(path, counts, config))
+                           bad_scale=config.bad_scale, **schedule_kwargs(config), counts=_counts_for(path, counts, config))
     agent.steps = steps
     return agent
 

@@ -147,7 +147,7 @@ class HordePolicy:
                                 object_vector_weight=config.object_vector_weight,
                                 priorities=config.priorities, priority_rate=config.priority_rate,
                                 object_vector_keep=config.object_vector_keep,
-                                **schedule_kwargs(config))
+                                bad_scale=config.bad_scale, **schedule_kwargs(config))
         a = self.agent
         self.learner_names = [name for name in env.possible_agents if name != ARBITER]
         self.agent_names = [ARBITER] + self.learner_names

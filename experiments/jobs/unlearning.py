@@ -255,15 +255,16 @@ TABLE_STATS = ("q_mean", "q_visited_mean", "q_max", "drift", "policy_change", "p
 def diagnose(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: int,
              block: int = BLOCK, freeze_after: int | None = None, keep_agent: bool = False,
              snapshots: tuple[int, ...] = (), then_alpha: float = 0.0,
-             bad_weight: float = -1.0) -> dict:
+             bad_weight: float | None = None) -> dict:
     """One run with per-block statistics; see the module docstring.
 
     Returns ``{"reward": int8[steps], "steps": float64[B, len(STEP_STATS)],
     "tables": float64[B, len(TABLE_STATS)], "agent": the agent (keep_agent) or None,
     "snapshots": {block index: float32 copy of the tables at that block's end}}``.
     After ``freeze_after`` blocks the step size is the constant ``then_alpha`` (0: frozen).
-    bad_weight: the arbiter's weight of a BAD creep (the game's −1 by default; a probe of how
-    much the avoidance of BAD creeps steers: the learners and the game are unchanged).
+    bad_weight: the arbiter's weight of a BAD creep (None: the agent's own, its static priority
+    −1 × ``bad_scale``; a number: a probe of how much the avoidance of BAD creeps steers, the
+    learners and the game unchanged).
     """
     from experiments.jobs.run import check_run_arguments
 
@@ -298,7 +299,8 @@ def diagnose(game_params: GameParams, agent_config: AgentConfig, steps: int, see
                       a.gamma32, a.config.terminate, eois, eois_t, a._st, a._kt, a._nst,
                       a._st_t, a._kt_t, a._nst_t, a._es, a._ek, a._y, qtot, rewards, a.counts,
                       schedule, a.schedule_params, prev_a, stats, float(ex), float(ey),
-                      a.config.learn_on == "cell_change", float(bad_weight))
+                      a.config.learn_on == "cell_change",
+                      float(a.w[1]) if bad_weight is None else float(bad_weight))
         a.steps += int(n)
         ts = table_stats(a, q_prev, c_prev)
         tables[b] = [ts[k] for k in TABLE_STATS]
@@ -428,8 +430,9 @@ def register(subparsers) -> None:
     p.add_argument("--then-alpha", type=float, default=0.0, metavar="A",
                    help="with --freeze-after: the constant step size from then on (default 0)")
     p.add_argument("--snapshots", metavar="B1,B2", help="keep the tables at the end of these blocks")
-    p.add_argument("--bad-weight", type=float, default=-1.0, metavar="W",
-                   help="the arbiter's weight of a BAD creep (default -1, the game's reward)")
+    p.add_argument("--bad-weight", type=float, default=None, metavar="W",
+                   help="a probe: the arbiter's weight of a BAD creep (default: the agent's own, "
+                        "-1 x bad_scale)")
     p.add_argument("--out", required=True, help="results directory")
     p.add_argument("--figure", action="store_true", help="draw the figure of OUT instead of running")
     p.add_argument("--figure-agents", metavar="A,B", help="agents of the figure (default: all in OUT)")

@@ -198,3 +198,38 @@ def test_run_files_record_frames(tmp_path):
     d = store.load_run(store.run_path(tmp_path, "N3", 0))
     assert d["frames"] == run(cfg.run_config("N3").game_params(), AgentConfig("N3"), 500, 5).frames
     assert 900 < d["frames"] <= 1000
+
+
+def test_bad_scale_weighs_bad_creeps_in_every_door_and_defaults_to_the_method():
+    from horde.agents import initial_priorities
+    from horde.checkpoint import load, save
+
+    steps, seed = 3000, 8
+    cfg = AgentConfig(name="N3+N7v3", bad_scale=0.25)
+    assert initial_priorities(cfg, GameParams()) == (1.0, -0.25)
+    assert initial_priorities(AgentConfig("N7"), GameParams()) == (1.0, -1.0)
+    fast = run(GameParams(), cfg, steps, seed, keep_agent=True)
+    assert fast.agent.w.tolist() == [1.0, -0.25]
+    rewards, _, _, agent = _gym_door({}, cfg, steps, seed)
+    assert np.array_equal(fast.reward, rewards) and np.array_equal(fast.agent.q, agent.q)
+    penv = WaterWorldHordeEnv(maps="N3+N7v3")
+    policy = HordePolicy(penv, cfg, seed=seed)
+    assert np.array_equal(play(penv, policy, steps, seed=seed), fast.reward.astype(np.float64))
+    # it changes the run; 1 is the method's rule, bit for bit
+    base = run(GameParams(), AgentConfig(name="N3+N7v3"), steps, seed, keep_agent=True)
+    assert not np.array_equal(base.reward, fast.reward)
+    same = run(GameParams(), AgentConfig(name="N3+N7v3", bad_scale=1.0), steps, seed, keep_agent=True)
+    assert np.array_equal(base.reward, same.reward) and np.array_equal(base.agent.q, same.agent.q)
+    # checkpoints keep it
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        back = load(save(fast.agent, f"{d}/a.npz"))
+    assert back.config.bad_scale == 0.25 and back.w.tolist() == [1.0, -0.25]
+    # refused out of range, and with priorities that are not static
+    with pytest.raises(ValueError, match=r"bad_scale=-1.*out of range"):
+        AgentConfig("N7", bad_scale=-1)
+    with pytest.raises(ValueError, match="static priorities only"):
+        AgentConfig("N7", bad_scale=0.5, priorities="learned")
+    with pytest.raises(ValueError, match="bad_scale"):
+        config.validate(config.build_config("multi-res", set_items=["bad_scale=0.5",
+                                                                     "priorities=oracle"]))
