@@ -52,6 +52,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
+from experiments.analysis.ceiling import DEFINITION as CEILING_DEFINITION
+from experiments.analysis.ceiling import ORACLE, format_pct, pct_of_oracle
 from experiments.analysis.stats import (bootstrap_ci, bootstrap_interval, bootstrap_ratio_ci, diff_ci,
                                         goal_verdict, km_median, km_median_ci, km_median_ratio, mean_ci,
                                         sum_diff_ci, time_to_level)
@@ -279,11 +281,17 @@ def agent_stats(a: AgentData, level: float = math.nan) -> dict[str, Any]:
 
 
 def source_levels(data: dict[str, AgentData]) -> dict[str, float]:
-    """The agent table's speed level per results directory: half the best final rate of its agents."""
+    """The agent table's speed level per results directory: half the best final rate of its agents.
+
+    The oracle (the ceiling, which learns nothing) does not set the level: half its rate is out of
+    every learner's reach, so the measure would read "never" for all of them. Alone in a
+    directory it sets its own.
+    """
     by_source: dict[str, list[str]] = {}
     for n, a in data.items():
         by_source.setdefault(a.source, []).append(n)
-    return {src: speed_level(data, names) for src, names in by_source.items()}
+    return {src: speed_level(data, [n for n in names if n != ORACLE] or names)
+            for src, names in by_source.items()}
 
 
 def greater(label_a: str, a: np.ndarray, label_b: str, b: np.ndarray, what: str) -> dict[str, Any]:
@@ -413,7 +421,8 @@ def _near_zero(b: np.ndarray, reference: float, whose: str) -> dict[str, Any]:
 
 def claim1(data: dict[str, AgentData]) -> dict[str, Any]:
     statement = "Every neoRL agent accumulates far more reward than Brownian motion, which fluctuates around 0."
-    others = [n for n in data if n != "brownian" and n in SINGLE] or [n for n in data if n != "brownian"]
+    others = ([n for n in data if n != "brownian" and n in SINGLE]
+              or [n for n in data if n not in ("brownian", ORACLE)])  # the oracle learns nothing
     criterion = (f"for every neoRL agent X of experiment 1 (else every one present): total(X) > total(brownian) "
                  f"(Welch 95% CI of the difference above 0); and Brownian 'around 0': the 95% CI of its mean "
                  f"total lies within ±{CLAIM1_NEAR_ZERO:.0%} of the weakest neoRL agent's mean total (the "
@@ -758,7 +767,7 @@ def run_size(claim: dict[str, Any], data: dict[str, AgentData]) -> dict[str, Any
 
         names = [n for n in data if parse_label(n)]
     if claim["claim"] == 1 and not any(n in SINGLE for n in names):
-        names += [n for n in data if n not in names]
+        names += [n for n in data if n not in names and n != ORACLE]
     sizes = {n: [data[n].runs, data[n].steps] for n in names}
     if not sizes:
         return {"runs_steps": {}, "size": "no runs", "size_matches_paper": False}
@@ -776,7 +785,9 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
 
     ``sources``: ``read``, the results directories found (at any depth under
     ``paths``), and ``skipped``, the directories left out with the reason.
-    Each claim carries the size of the runs behind it (:func:`run_size`).
+    Each claim carries the size of the runs behind it (:func:`run_size`). With the
+    oracle's runs among the directories, every agent's stats also hold
+    ``pct_of_oracle`` and its 95% CI (:func:`add_pct_of_oracle`).
     """
     from experiments.jobs.moving_rewards import find_moving
 
@@ -786,7 +797,9 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
     from experiments.analysis.blocks import block_report
 
     levels = source_levels(data)
-    return {"agents": {n: agent_stats(a, levels[a.source]) for n, a in data.items()},
+    agents = {n: agent_stats(a, levels[a.source]) for n, a in data.items()}
+    ceiling = add_pct_of_oracle(agents, data)
+    report = {"agents": agents,
             "claims": [dict(c, **run_size(c, data)) for c in (claim(data) for claim in CLAIMS)],
             "blocks": block_report(data),  # runs of two blocks or more (experiments.analysis.blocks)
             "sources": {"read": [str(d) for d in dirs] + [f"{d} (moving-rewards sweep)"
@@ -803,7 +816,7 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
                 "steps_to_level": (f"per run, the first step (every {SPEED_EVERY:,}) at which the reward "
                                    f"over the trailing {SPEED_WINDOW:,} steps, divided by {SPEED_WINDOW:,}, "
                                    f"reaches the level: {SPEED_FRACTION:.0%} of the best final rate among "
-                                   f"the agents of the same results directory (printed with it); runs that "
+                                   f"the agents of the same results directory but the oracle (printed with it); runs that "
                                    f"never reach it are censored at their end; Kaplan-Meier median, "
                                    f"bootstrap 95% CI, and the runs that never reached it"),
                 "verdicts": "A > B holds if the 95% CI of A - B is above 0, does not hold if below, else "
@@ -816,6 +829,25 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
                                  f"from one run, a window longer than the run, a level that is not above "
                                  f"0); a time never reached is 'never' (null in JSON, with the count of "
                                  f"runs that never reached it)"}}
+    if ceiling:
+        report["definitions"]["pct_of_oracle"] = CEILING_DEFINITION
+    return report
+
+
+def add_pct_of_oracle(agents: dict[str, dict[str, Any]], data: dict[str, AgentData]) -> bool:
+    """With the oracle's runs among the data: each agent's ``pct_of_oracle`` and its CI
+    (experiments.analysis.ceiling), for the agents whose runs are as long as the oracle's
+    (None otherwise); returns whether the oracle is there."""
+    oracle = data.get(ORACLE)
+    if oracle is None:
+        return False
+    for name, a in data.items():
+        if a.steps != oracle.steps:
+            agents[name]["pct_of_oracle"], agents[name]["pct_of_oracle_ci95"] = None, [None, None]
+            continue
+        est, lo, hi = pct_of_oracle(a.totals(), oracle.totals())
+        agents[name]["pct_of_oracle"], agents[name]["pct_of_oracle_ci95"] = est, [lo, hi]
+    return True
 
 
 # --------------------------------------------------------------------------- output
@@ -862,19 +894,28 @@ def _test_row(t: dict[str, Any]) -> str:
 
 def to_markdown(report: dict[str, Any]) -> str:
     lines = ["# neoRL reproduction: the paper's claims against measured results", ""]
+    ceiling = any("pct_of_oracle" in s for s in report["agents"].values())
     lines += ["| agent | runs | steps | total reward (mean) | 95% CI | reward, first 10,000 steps | "
               "reward, first 30,000 steps | early reward/step | final reward/step (last 10%) | 95% CI | "
-              "level (reward/step) | steps to the level (median) | 95% CI | never reached |",
-              "|---|---:|---:|---:|---|---:|---:|---:|---:|---|---:|---:|---|---:|"]
+              "level (reward/step) | steps to the level (median) | 95% CI | never reached |"
+              + (" % of oracle [95% CI] |" if ceiling else ""),
+              "|---|---:|---:|---:|---|---:|---:|---:|---:|---|---:|---:|---|---:|" + ("---:|" if ceiling else "")]
     for name, s in report["agents"].items():
         r10, r30 = s.get("reward_10k", math.nan), s.get("reward_30k", math.nan)
+        pct = ""
+        if ceiling:
+            ci = s.get("pct_of_oracle_ci95") or [None, None]
+            est = s.get("pct_of_oracle")
+            pct = " " + (f"{NOT_ESTIMABLE} (other run length)" if est is None else format_pct(
+                (est, math.nan if ci[0] is None else ci[0], math.nan if ci[1] is None else ci[1]),
+                NOT_ESTIMABLE)) + " |"
         lines.append(f"| {name} | {s['runs']} | {s['steps']} | {_num(s['total_mean'])} | {_ci(s['total_ci95'])} | "
                      f"{_num(r10)} | {_num(r30)} | "
                      f"{_num(s['early_per_step'], 4)} | {_num(s['last10_per_step'], 4)} | "
                      f"{_ci(s['last10_ci95'], 4)} | {_num(s.get('speed_level', math.nan), 4)} | "
                      f"{_num(s.get('steps_to_level', math.nan), 0)} | "
                      f"{_ci(s.get('steps_to_level_ci95', [math.nan] * 2), 0)} | "
-                     f"{s.get('never_reached', '')} of {s['runs']} |")
+                     f"{s.get('never_reached', '')} of {s['runs']} |" + pct)
     if report.get("definitions"):
         lines += ["", "Definitions: " + "; ".join(f"**{k}**: {v}" for k, v in report["definitions"].items())]
     lines += [""]
@@ -960,7 +1001,9 @@ def register(subparsers) -> None:
                "test, its rule, and its verdict under alternative readings (beside it, not part of it). "
                "Learning speed: steps until a run's trailing-30,000-step reward rate reaches half the best "
                "final rate of the agents compared, censored runs kept (Kaplan-Meier median). Each verdict "
-               "states the runs x steps behind it, flagged when not the paper's 100 x 150,000.")
+               "states the runs x steps behind it, flagged when not the paper's 100 x 150,000. With the "
+               "oracle's runs among OUT (e.g. `horde run baselines --agents oracle`), the agents' table gets "
+               "a '% of oracle' column: mean total / the oracle's mean total x 100, bootstrap 95% CI.")
     p.add_argument("out", nargs="+", metavar="OUT", help="results directory (or a parent of several)")
     p.add_argument("--format", choices=("markdown", "json"), default="markdown",
                    help="output format (default: markdown)")

@@ -24,13 +24,22 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
 
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
-    config = AgentConfig(name=agent_name)
+    oracle = isinstance(agent_name, str) and agent_name.strip().lower() == "oracle"
+    config = None if oracle else AgentConfig(name=agent_name)
     env = WaterWorldEnv(render_mode=render_mode, grid=grid)
-    agent = make_agent(config, extent=env.params.extent, seed=seed)
-    obs, _ = env.reset(seed=seed)
+    if oracle:  # the controller that knows the board, with its default parameters
+        from experiments.jobs.oracle_run import make_oracle
+
+        agent = make_oracle(env)
+    else:
+        agent = make_agent(config, extent=env.params.extent, seed=seed)
+    name = agent.name
+    obs, info = env.reset(seed=seed)
+    if oracle:
+        agent.begin(info)
     total = good = bad = resets = 0
     t0 = t1 = time.perf_counter()
-    for t in tqdm(range(steps), disable=not progress, desc=f"play {config.name}", unit="step"):
+    for t in tqdm(range(steps), disable=not progress, desc=f"play {name}", unit="step"):
         if t == 1:
             t1 = time.perf_counter()
         action = agent.act(obs)
@@ -43,7 +52,7 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
         obs = nxt
     end = time.perf_counter()
     env.close()
-    return {"agent": config.name, "steps": steps, "seed": seed, "reward": total, "good": good,
+    return {"agent": name, "steps": steps, "seed": seed, "reward": total, "good": good,
             "bad": bad, "resets": resets, "seconds": end - t0, "first_step_seconds": t1 - t0,
             "steps_per_s": (steps - 1) / (end - t1) if steps > 1 else float("nan")}
 
@@ -72,8 +81,9 @@ def register(sub) -> None:
         description="One agent plays WaterWorld step by step through the Gymnasium door; "
                     "prints the reward, the captures and the speed.")
     p.add_argument("--agent", default="brownian",
-                   help="brownian, N<k>, N<k>v<V>, O<m>, O<m>v<V> or a +-joined set such as "
-                        "N3+N7+N23+O11 (default brownian)")
+                   help="brownian, N<k>, N<k>v<V>, O<m>, O<m>v<V>, a +-joined set such as "
+                        "N3+N7+N23+O11, or oracle (the controller that knows the board; "
+                        "default brownian)")
     p.add_argument("--steps", type=int, default=10_000, help="steps to play (default 10,000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game and the agent")
     p.add_argument("--render", choices=["human"], default=None,
