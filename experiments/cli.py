@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 # Modules that provide sub-commands, in the order `horde --help` lists them.
@@ -60,6 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # a batch job says what it kept (experiments.jobs.batch.dispatch)
         print(f"horde {args.command}: {exc}" if str(exc) else "interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`horde report DIR | head`): stop quietly
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:
+            pass
+        return 0
     except ValueError as exc:  # bad input: one clear line, no traceback
         print(f"horde {args.command}: error: {exc}", file=sys.stderr)
         return 2

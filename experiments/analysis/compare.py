@@ -197,7 +197,7 @@ def register(subparsers) -> None:
     p.add_argument("b", metavar="DIR:AGENT")
     p.add_argument("--measure", action="append", choices=list(MEASURES), default=None,
                    help="per-run measure (repeatable; default total): " +
-                        "; ".join(f"{k}: {v}" for k, v in MEASURES.items()))
+                        "; ".join(f"{k}: {v}" for k, v in MEASURES.items()).replace("%", "%%"))
     p.add_argument("--window", action="append", default=[], metavar="START:STOP",
                    help="also the reward earned in steps [START, STOP) (repeatable), e.g. "
                         "75000:77000 for the first 2,000 steps after a swap at 75,000")

@@ -186,3 +186,16 @@ def test_address_that_never_answers_is_a_bounded_wait(monkeypatch):
         with pytest.raises(ValueError, match=rf"--address {address}: "):
             batch.check_address(address, timeout=3.0)
         assert time.monotonic() - t0 < 10
+
+
+def test_every_command_prints_its_help(capsys):
+    from experiments.cli import build_parser, main  # every module, not the fixture's few
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert {"run", "compare", "blocks", "diagnose", "report"} <= set(sub.choices)
+    for cmd in sub.choices:
+        with pytest.raises(SystemExit) as exc:
+            main([cmd, "--help"])
+        assert exc.value.code == 0, cmd
+        assert f"usage: horde {cmd}" in capsys.readouterr().out, cmd
