@@ -1,0 +1,115 @@
+"""MiniGrid (the ``minigrid`` package) brought to the horde: one adapter, nothing else.
+
+A MiniGrid env is a W x H grid of squares (walls included) with an agent that has a square
+and one of four directions, and acts by turning left, turning right or moving forward. The
+adapter reads what the horde needs from the env's own state, ``env.unwrapped`` — the agent's
+square ``agent_pos = (col, row)``, its direction ``agent_dir`` (0 east, 1 south, 2 west,
+3 north) and the goal square in ``grid`` — none of which the egocentric observation holds:
+this is privileged information, declared as such (docs/environments.md).
+
+=============  ===============================================================================
+extent         ``(S, S)`` with ``S = max(W, H)``: the agent on square (col, row) is at
+               ``(col + 0.5, row + 0.5)``, so the place map ``N<S>`` has exactly one cell per
+               square (the walls' cells, and on a non-square grid the missing rows or
+               columns, are never entered)
+heading        ``agent_dir * pi / 2`` (radians from +x towards +y; y points down, as rows do):
+               the map suffix ``h4`` gives back ``agent_dir``
+velocity       none (``v<V>`` maps are refused)
+actions        0 left, 1 right, 2 forward (MiniGrid's own numbers); pickup, drop, toggle and
+               done change nothing on a navigation task and are left out
+EoIs           one, kind ``goal`` (weight +1): the goal square's centre, read at every reset
+               (FourRooms moves it every episode); ``ended`` when the agent steps onto it
+displacement   ``(S - 0.5, S - 0.5)``: an object-vector map ``O<2S-1>`` has one cell per
+               offset in squares
+success        the episode terminated with a positive reward (the goal reached)
+=============  ===============================================================================
+"""
+from __future__ import annotations
+
+import math
+
+from horde.observation import BODY_HEADING, EOI_ENDED, EOI_KIND
+
+HEADING_OF_DIR = tuple(d * math.pi / 2 for d in range(4))
+"""MiniGrid's agent_dir (0 east, 1 south, 2 west, 3 north) as a heading angle in radians."""
+ACTIONS = (0, 1, 2)
+ACTION_NAMES = ("left", "right", "forward")
+
+
+class MiniGridAdapter:
+    """The horde's view of one MiniGrid env (``gymnasium.make("MiniGrid-...")``, any wrappers)."""
+
+    kinds = ("goal",)
+    kind_weights = (1.0,)
+    num_eois = 1
+    velocity_max = None
+    headings = True
+    clips = False
+    actions = ACTIONS
+    action_names = ACTION_NAMES
+
+    def __init__(self, env):
+        u = getattr(env, "unwrapped", env)
+        if not (hasattr(u, "agent_pos") and hasattr(u, "agent_dir") and hasattr(u, "width")):
+            raise ValueError(f"MiniGridAdapter needs a MiniGrid env (agent_pos, agent_dir, grid), "
+                             f"got {type(u).__name__}")
+        self.env = env
+        self.unwrapped = u
+        side = float(max(u.width, u.height))
+        self.extent = (side, side)
+        self.displacement = (side - 0.5, side - 0.5)
+        self.goal = (0, 0)
+
+    # -- reading the env ------------------------------------------------------
+    def find_goal(self) -> tuple[int, int]:
+        """(col, row) of the goal square in the env's grid; ValueError if there is none."""
+        grid = self.unwrapped.grid
+        for i, cell in enumerate(grid.grid):
+            if cell is not None and cell.type == "goal":
+                return i % grid.width, i // grid.width
+        raise ValueError(f"MiniGridAdapter: no goal square in the grid of "
+                         f"{type(self.unwrapped).__name__}: a navigation task needs one")
+
+    def _body(self, body) -> None:
+        col, row = self.unwrapped.agent_pos
+        body[0] = col + 0.5
+        body[1] = row + 0.5
+        body[2] = 0.0
+        body[3] = 0.0
+        body[BODY_HEADING] = HEADING_OF_DIR[int(self.unwrapped.agent_dir)]
+
+    def _goal(self, eois, column: int, value: float) -> None:
+        eois[0, 0] = self.goal[0] + 0.5
+        eois[0, 1] = self.goal[1] + 0.5
+        eois[0, column] = value
+
+    # -- the adapter interface (horde.adapter) ----------------------------------
+    def begin(self, obs, info, o) -> None:
+        """After a reset: find the goal (it moves between episodes in some envs), read the body."""
+        self.goal = self.find_goal()
+        self.observe(obs, o)
+
+    def observe(self, obs, o) -> None:
+        self._body(o.body)
+        self._goal(o.eois, EOI_KIND, 0.0)  # kind 0: the goal
+
+    def after(self, obs, reward, terminated, truncated, info, o) -> bool:
+        """The body after the step (MiniGrid never resets by itself, so its state is s');
+        every step is a transition (a turn changes the heading, a bump into a wall the
+        body's state not at all, which is a transition too)."""
+        self._body(o.body_t)
+        col, row = self.unwrapped.agent_pos
+        self._goal(o.eois_t, EOI_ENDED, 1.0 if (col, row) == self.goal else 0.0)
+        o.transition = True
+        return True
+
+    def success(self, reward, terminated, truncated, info) -> bool:
+        return bool(terminated) and float(reward) > 0.0
+
+    def env_action(self, a: int) -> int:
+        return self.actions[a]
+
+    def __repr__(self):
+        return (f"MiniGridAdapter({type(self.unwrapped).__name__}, extent={self.extent}, "
+                f"goal={self.goal})")
+

@@ -1,0 +1,143 @@
+"""Episodic results: one run's episodes as plain arrays, one ``.npz`` per run.
+
+The idea: on an episodic navigation task (MiniGrid: an episode ends at the goal or after
+``max_steps``) a run of T environment steps is a sequence of episodes, and what a learning
+curve needs is, per episode, when it ended, its return, its length and whether it reached
+its goal. MiniGrid pays nothing but on an episode's last step, so these arrays hold the
+run's whole reward trace; a 1,000,000-step run has at most a few tens of thousands of
+episodes, well under a megabyte. Several environment copies (PPO's 8) interleave their
+episodes: ``end`` counts environment steps over all copies, so windows of steps mean the
+same thing for one env and for eight.
+
+File layout ``OUT/<agent>/run_<i>.npz`` (``np.load(allow_pickle=False)``)::
+
+    episode_end      int64[E]    environment steps played (all copies) when the episode ended
+    episode_return   float64[E]  sum of its rewards
+    episode_length   int64[E]    its steps
+    episode_success  bool[E]     it reached its goal (the env's own criterion)
+    tail             int64       steps of the episodes still running when the budget ended
+    steps            int64       the run's budget: sum(episode_length) + tail
+    eval_return, eval_length, eval_success   the final evaluation's episodes (may be empty)
+    seed, seconds, cpu_seconds, run, agent, kind="episodic", format_version
+
+Written atomically (temp file, then ``os.replace``) like every run file.
+"""
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.store import atomic_path, run_path
+
+KIND = "episodic"
+FORMAT_VERSION = 1
+EPISODE_KEYS = ("episode_end", "episode_return", "episode_length", "episode_success", "tail",
+                "steps", "seed", "kind")
+
+
+@dataclass
+class EpisodeLog:
+    """Episodes of one run as they end (Python lists while the run plays; arrays at the end)."""
+
+    end: list[int] = field(default_factory=list)
+    ret: list[float] = field(default_factory=list)
+    length: list[int] = field(default_factory=list)
+    success: list[bool] = field(default_factory=list)
+
+    def add(self, end: int, ret: float, length: int, success: bool) -> None:
+        self.end.append(int(end))
+        self.ret.append(float(ret))
+        self.length.append(int(length))
+        self.success.append(bool(success))
+
+    def __len__(self) -> int:
+        return len(self.end)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"end": np.asarray(self.end, dtype=np.int64),
+                "return": np.asarray(self.ret, dtype=np.float64),
+                "length": np.asarray(self.length, dtype=np.int64),
+                "success": np.asarray(self.success, dtype=bool)}
+
+
+@dataclass
+class EpisodicResult:
+    """What one episodic run produced (see the module docstring for the arrays)."""
+
+    steps: int
+    episodes: EpisodeLog
+    tail: int
+    seconds: float
+    cpu_seconds: float = float("nan")
+    evaluation: EpisodeLog = field(default_factory=EpisodeLog)
+    agent: object | None = None
+    """The trained agent when asked to keep it, else None."""
+
+    def __post_init__(self):
+        lengths = sum(self.episodes.length)
+        if lengths + self.tail != self.steps:
+            raise ValueError(f"episodes ({lengths} steps) + tail ({self.tail}) != budget {self.steps}")
+
+
+def write_episodes(out: str | Path, agent: str, run: int, result: EpisodicResult, seed: int) -> Path:
+    """Write one episodic run atomically to ``OUT/<agent>/run_<i>.npz``; returns the path."""
+    path = run_path(out, agent, run)
+    e, v = result.episodes.arrays(), result.evaluation.arrays()
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(
+                fh, episode_end=e["end"], episode_return=e["return"], episode_length=e["length"],
+                episode_success=e["success"], tail=np.int64(result.tail),
+                steps=np.int64(result.steps), eval_return=v["return"], eval_length=v["length"],
+                eval_success=v["success"], seed=np.int64(seed), seconds=np.float64(result.seconds),
+                cpu_seconds=np.float64(result.cpu_seconds), run=np.int64(run), agent=np.str_(agent),
+                kind=np.str_(KIND), format_version=np.int64(FORMAT_VERSION))
+    return path
+
+
+def load_episodes(path: str | Path) -> dict[str, Any]:
+    """An episodic run file as a dict (arrays; scalars as Python numbers); ValueError if unreadable."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in EPISODE_KEYS if k not in z.files]
+            if missing:
+                raise ValueError(f"{path}: not an episodic run file, missing {missing}")
+            d = {k: z[k] for k in z.files}
+    except (OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise ValueError(f"{path}: unreadable run file ({exc})") from None
+    for k, v in list(d.items()):
+        if v.ndim == 0:
+            d[k] = v.item()
+    if d["kind"] != KIND:
+        raise ValueError(f"{path}: kind {d['kind']!r}, expected {KIND!r}")
+    return d
+
+
+def episodes_complete(out: str | Path, agent: str, run: int, steps: int) -> bool:
+    """True iff the run's episodic file loads and covers ``steps`` environment steps."""
+    path = run_path(out, agent, run)
+    if not path.is_file():
+        return False
+    try:
+        d = load_episodes(path)
+    except ValueError:
+        return False
+    return int(d["steps"]) == int(steps) and int(d["episode_length"].sum()) + int(d["tail"]) == steps
+
+
+def window_rates(d: dict[str, Any], window: int = 10_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per window of ``window`` environment steps (by the step an episode ended in):
+    (success rate, mean return, episodes ended), float64[W] twice and int64[W]; NaN where no
+    episode ended in a window."""
+    steps = int(d["steps"])
+    nw = -(-steps // window)
+    w = np.minimum((np.asarray(d["episode_end"]) - 1) // window, nw - 1)
+    n = np.bincount(w, minlength=nw)
+    succ = np.bincount(w, weights=np.asarray(d["episode_success"], dtype=np.float64), minlength=nw)
+    ret = np.bincount(w, weights=np.asarray(d["episode_return"], dtype=np.float64), minlength=nw)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return succ / n, ret / n, n.astype(np.int64)
