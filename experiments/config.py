@@ -42,9 +42,11 @@ SCALES = ("area", "n", "one")  # horde.arbiter.Scale values
 GAME_FIELDS = ("width", "height", "num_creeps", "fps", "reward_good", "reward_bad",
                "reward_win", "noop", "frame_skip", "swap_rewards_at")
 AGENT_FIELDS = ("alpha", "gamma", "terminate", "scale", "epsilon", "velocity_max", "learn_on",
-                "object_vector_weight", "priorities", "priority_rate")
+                "object_vector_weight", "priorities", "priority_rate", "object_vector_keep",
+                "alpha_schedule", "alpha_min", "alpha_power", "alpha_delay")
 LEARN_ON = ("step", "cell_change")  # horde.agents.LearnOn values
 PRIORITIES = ("static", "oracle", "learned")  # horde.arbiter.PRIORITIES
+ALPHA_SCHEDULES = ("constant", "visits")  # horde.learners.SCHEDULES
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,8 @@ class RunParameters:
     """When a map's learners learn: ``step`` (every step, default) or ``cell_change`` (only when the body's cell in that map changed)."""
     object_vector_weight: float = 1.0
     """Factor on the scale of object-vector maps (``O11``) in the superposition (1: scaled like place maps); ignored by other maps."""
+    object_vector_keep: int = 0
+    """Learners an object-vector map keeps: those within this many cells of its centre (0: the centre learner alone, which the arbiter reads; (m-1)/2: all m², for ``horde inspect``). Changes no reward, only what checkpoints hold."""
     width: int = 250
     """Board width in pixels (the paper's setting: 250)."""
     height: int = 250
@@ -91,10 +95,18 @@ class RunParameters:
     """Offer PLE's NOOP as a fifth action (the paper's agent uses four thrusts)."""
     priorities: str = "static"
     """The agent's EoI weights: ``static`` (the rewards at the start, fixed), ``oracle`` (the rewards paid now, told by the game) or ``learned`` (LMS on the reward; docs/moving-rewards.md)."""
-    priority_rate: float = 0.5
-    """LMS rate of learned priorities, in (0, 1] (docs/moving-rewards.md)."""
+    priority_rate: float = 1.0
+    """LMS rate of learned priorities, in (0, 1] (chosen on seed 1: docs/moving-rewards.md)."""
     swap_rewards_at: int | None = None
     """Moving rewards: from this step on GOOD and BAD creeps swap roles (pay, win, dead board); ``none``: never."""
+    alpha_schedule: str = "constant"
+    """Step size of each update: ``constant`` (alpha) or ``visits`` (max(alpha_min, alpha * (1 + (n - 1) / alpha_delay)^-alpha_power), n the updates of that state and thrust in that map so far, this one included; docs/long-runs.md)."""
+    alpha_min: float = 0.001
+    """Floor of the ``visits`` schedule's step size, in [0, alpha]; ignored by ``constant``."""
+    alpha_power: float = 1.0
+    """Exponent of the ``visits`` schedule, in (0, 1]; ignored by ``constant``."""
+    alpha_delay: float = 10.0
+    """n0 of the ``visits`` schedule, >= 1: the updates of a (state, thrust) over which its step size stays near alpha before it decays; ignored by ``constant``."""
     mono: MonoParams = MonoParams()
     """The monolithic tabular learner ``mono-N<n>``: ``mono.alpha``, ``mono.gamma``, ``mono.epsilon``."""
     dqn: DQNParams = DQNParams()
@@ -149,6 +161,8 @@ class ExperimentConfig(RunParameters):
     """Time steps per run."""
     seed: int = 0
     """Experiment seed S; run i of agent A uses a seed derived only from (S, A, i)."""
+    object_vector_version: int = 2
+    """What object-vector maps compute, recorded so that results of two versions are never mixed: 2 scales an ``O<m>`` map by its cells' receptive field (the player's square over a cell, as place maps: docs/modalities.md); 1, results written before this field existed, scaled it by m². Only 2 is run."""
 
     def run_config(self, agent: str) -> RunConfig:
         """The configuration of one run of ``agent`` (all shared fields copied)."""
@@ -165,6 +179,11 @@ class ExperimentConfig(RunParameters):
 # Fields that choose which runs exist, not what any run computes: a results
 # directory may be extended along these (more runs, more agents) and resumed.
 EXTENT_FIELDS = ("name", "agents", "runs")
+OBJECT_VECTOR_VERSION = 2
+"""The version of object-vector maps this code runs (``ExperimentConfig.object_vector_version``)."""
+MISSING_MEANS = {"object_vector_version": 1}
+"""Fields whose absence from a manifest means a value other than today's default: the results
+were made before the field existed, with that value."""
 
 PRESETS: dict[str, ExperimentConfig] = {
     # Experiment 1 (docs/method.md): single resolutions against Brownian motion.
@@ -182,9 +201,16 @@ PRESETS: dict[str, ExperimentConfig] = {
     # Issue 13 (docs/baselines.md): what a user would pick instead, beside the best neoRL agents.
     "baselines": ExperimentConfig(
         name="baselines", agents=("brownian", "mono-N7", "dqn", "ppo", "N10", "N3+N7+N23"), runs=20),
-    # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run.
+    # Moving rewards (docs/moving-rewards.md): a grid over PRESET_GRIDS, swap at mid-run; the
+    # paper's two agents, the best place x velocity agent (chosen on seed 1: docs/modalities.md)
+    # and the monolithic learner.
     "moving-rewards": ExperimentConfig(
-        name="moving-rewards", agents=("N7", "N3+N7+N23", "N7v3+N10v3", "mono-N7"), swap_rewards_at=75_000),
+        name="moving-rewards", agents=("N7", "N3+N7+N23", "N5v3+N7v3+N10v3", "mono-N7"),
+        swap_rewards_at=75_000),
+    # Long runs (docs/long-runs.md): ten times the paper's budget, read per 150,000-step block.
+    "long": ExperimentConfig(
+        name="long", agents=("N7", "N10", "N3+N7+N23", "N7v3", "N7v3+N10v3", "N23v3"), runs=20,
+        steps=1_500_000),
 }
 # Presets that are a grid of experiments (experiments.jobs.moving_rewards runs them as a sweep):
 # every priorities mode, with the swap and without it (the control, same seeds). Learners of
@@ -516,12 +542,28 @@ def validate(cfg: ExperimentConfig) -> ExperimentConfig:
         ("learn_on", cfg.learn_on in LEARN_ON, f"must be one of {', '.join(LEARN_ON)}"),
         ("priorities", cfg.priorities in PRIORITIES, f"must be one of {', '.join(PRIORITIES)}"),
         ("priority_rate", 0.0 < cfg.priority_rate <= 1.0, "must be in (0, 1]"),
+        ("object_vector_keep", cfg.object_vector_keep >= 0,
+         "must be an integer >= 0 (0: the centre learner alone)"),
         ("swap_rewards_at", cfg.swap_rewards_at is None or cfg.swap_rewards_at >= 0,
          "must be none (never) or a step index >= 0"),
+        ("object_vector_version", cfg.object_vector_version == OBJECT_VECTOR_VERSION,
+         f"cannot be run: this horde computes version {OBJECT_VECTOR_VERSION} of object-vector "
+         "maps (1, their scale m², is readable in old results only)"),
+        ("alpha_schedule", cfg.alpha_schedule in ALPHA_SCHEDULES,
+         f"must be one of {', '.join(ALPHA_SCHEDULES)}"),
+        ("alpha_power", 0.0 < cfg.alpha_power <= 1.0, "must be in (0, 1]"),
+        ("alpha_min", 0.0 <= cfg.alpha_min <= 1.0, "must be in [0, alpha]"),
+        ("alpha_delay", math.isfinite(cfg.alpha_delay) and cfg.alpha_delay >= 1.0,
+         "must be a number >= 1 (updates)"),
+        ("alpha_min", cfg.alpha_schedule == "constant" or cfg.alpha_min <= cfg.alpha,
+         f"must be in [0, alpha] (alpha={cfg.alpha!r}): the floor of the step size"),
     ]
     for key, ok, allowed in checks:
         if not ok:
             raise ValueError(f"{key}={getattr(cfg, key)!r} {allowed}")
+    if cfg.swap_rewards_at is not None and cfg.swap_rewards_at >= cfg.steps:
+        raise ValueError(f"swap_rewards_at={cfg.swap_rewards_at} with steps={cfg.steps}: the swap would never "
+                         f"happen; give a step inside the run (0 .. {cfg.steps - 1}) or more steps")
     # Rewards are stored as int8 per step: they must be small integers.
     for key in ("reward_good", "reward_bad", "reward_win"):
         v = getattr(cfg, key)
@@ -564,13 +606,18 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
 
     A field missing on one side reads as its default: results written before the
     field existed (frame_skip, learn_on, velocity_max, ...) were made with the default; a
-    field group (``mono``, ``dqn``, ``ppo``) missing on one side counts as its defaults.
+    field group (``mono``, ``dqn``, ``ppo``) missing on one side counts as its defaults;
+    a field of :data:`MISSING_MEANS` reads as the value given there. The version of the
+    object-vector maps counts only where either side runs an agent with such a map.
     """
     out = []
     defaults = {f.name: f.default for f in fields(ExperimentConfig)
                 if f.default is not dataclasses.MISSING}
+    defaults.update(MISSING_MEANS)
+    with_ov = any(_has_object_vector_map(a) for cfg in (old, new)
+                  for a in cfg.get("agents", ()) or ())
     for k in sorted(set(old) | set(new)):
-        if k in ignore:
+        if k in ignore or (k == "object_vector_version" and not with_ov):
             continue
         a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
         default = dataclasses.asdict(GROUPS[k]()) if k in GROUPS else defaults.get(k, "<missing>")
@@ -584,8 +631,21 @@ def diff_configs(old: Mapping[str, Any], new: Mapping[str, Any],
     return out
 
 
-def table_bytes(agent: str) -> int:
-    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32.
+def _has_object_vector_map(agent) -> bool:
+    """Whether an agent name (any string) runs a neoRL agent with an object-vector map."""
+    try:
+        if agent_kind(agent) != "neorl":
+            return False
+        from horde.modality import parse_maps
+
+        return any(s.prefix == "O" for s in parse_maps(agent))
+    except (ValueError, TypeError, AttributeError):
+        return False
+
+
+def table_bytes(agent: str, object_vector_keep: int = 0) -> int:
+    """Bytes of the agent's learner tables: per map states × 4 actions × learners × float32
+    (an object-vector map's learners: those ``object_vector_keep`` keeps).
 
     ``mono-N<n>``: its one table, N⁶ joint states × 4 actions × float32; SB3 agents: none here.
     """
@@ -595,6 +655,6 @@ def table_bytes(agent: str) -> int:
         return mono_resolution(agent) ** 6 * 4 * 4
     if kind != "neorl":
         return 0
-    from horde.modality import parse_maps
+    from horde.modality import parse_maps, with_keep
 
-    return sum(s.table_floats * 4 for s in parse_maps(agent))
+    return sum(s.table_floats * 4 for s in with_keep(parse_maps(agent), object_vector_keep))
