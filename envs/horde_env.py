@@ -29,15 +29,15 @@ from numba import njit
 
 from horde._jit import source_salt
 from horde.maps import KERNEL_MODULES, Board, MapArrays, observe_streams
-from horde.modality import as_specs, maps_name, with_keep
+from horde.modalities import as_specs, maps_name, with_keep
 from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolutions
-from horde.velocity import VELOCITY_MAX
+from horde.modalities.velocity import VELOCITY_MAX
 
 from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_decide_boxed, write_observation
 from .waterworld.env import Ending, WaterWorldEnv, check_render_mode, game_params_from, sync_rewards
 from .waterworld.params import GameParams
 from .waterworld.render import BoardView, draw_board
-from .waterworld.rngbox import BoxedRng
+from horde.rngbox import BoxedRng
 
 ARBITER = "arbiter_0"
 """The agent whose action moves the body."""
@@ -158,13 +158,13 @@ class WaterWorldHordeEnv(ParallelEnv):
                     learner of map N: ``Discrete(N²)``, the body's cell ``row * N + col``
                     in that map, as a 0-d read-only ``int64`` array (shared by the
                     learners of a map); of map ``N<n>v<V>``: ``Discrete(N²V²)``, the
-                    state ``cell * V² + velocity cell`` (horde.velocity). Pixel
+                    state ``cell * V² + velocity cell`` (horde.modalities.velocity). Pixel
                     positions map to cells by ``cell_of(x, y, map)``: the body's and
                     the creeps' observed x, y alike, no radius subtracted.
                     learner of an object-vector map ``O<m>`` (``O<m>v<V>``):
                     ``MultiDiscrete([m² (V²)] * C)``, its C streams' states, one per
                     creep: the cell of the creep's displacement from the body
-                    (horde.object_vector), after the step as ``eois_before_reset``
+                    (horde.modalities.object_vector), after the step as ``eois_before_reset``
                     gives it (a caught creep where it was caught) in ``next_cell``.
     Actions         arbiter: ``Discrete(4)`` thrust 0 up, 1 left, 2 right, 3 down
                     (``Discrete(5)`` with ``noop=True``), required every step.
@@ -295,7 +295,7 @@ class WaterWorldHordeEnv(ParallelEnv):
         self._all_false = dict.fromkeys(self.possible_agents, False)
 
         self._rng = None
-        self._boxed = BoxedRng()  # _rng, boxed for the per-step kernel (waterworld.rngbox)
+        self._boxed = BoxedRng()  # _rng, boxed for the per-step kernel (horde.rngbox)
         self._seed = None
         self._cycles = 0
         self._done = True  # until reset()

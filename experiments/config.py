@@ -31,7 +31,7 @@ else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
-# ("N7", "N3+N7v3+N23"); the map grammar is horde.modality's (docs/method.md); or a
+# ("N7", "N3+N7v3+N23"); the map grammar is horde.modalities (docs/method.md); or a
 # baseline (docs/baselines.md): the monolithic tabular learner "mono-N<n>", SB3's "dqn", "ppo".
 _MONO_RE = re.compile(r"^mono-N[1-9]\d*$")
 SB3_AGENTS = ("dqn", "ppo")
@@ -478,7 +478,7 @@ def validate_agent_name(name: str) -> str:
         raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
                          "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>', maps joined by "
                          "'+' (e.g. 'N3+N7+N23+O11'), or a baseline 'mono-N<k>', 'dqn', 'ppo'")
-    from horde.modality import maps_name, parse_maps
+    from horde.modalities import maps_name, parse_maps
 
     try:
         specs = parse_maps(name)
@@ -510,7 +510,7 @@ def agent_maps(name: str) -> list[int]:
     validate_agent_name(name)
     if agent_kind(name) != "neorl":
         return []
-    from horde.modality import parse_maps
+    from horde.modalities import parse_maps
 
     return [s.n for s in parse_maps(name)]
 
@@ -636,7 +636,7 @@ def _has_object_vector_map(agent) -> bool:
     try:
         if agent_kind(agent) != "neorl":
             return False
-        from horde.modality import parse_maps
+        from horde.modalities import parse_maps
 
         return any(s.prefix == "O" for s in parse_maps(agent))
     except (ValueError, TypeError, AttributeError):
@@ -655,6 +655,6 @@ def table_bytes(agent: str, object_vector_keep: int = 0) -> int:
         return mono_resolution(agent) ** 6 * 4 * 4
     if kind != "neorl":
         return 0
-    from horde.modality import parse_maps, with_keep
+    from horde.modalities import parse_maps, with_keep
 
     return sum(s.table_floats * 4 for s in with_keep(parse_maps(agent), object_vector_keep))

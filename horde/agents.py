@@ -7,8 +7,8 @@ horde.learners and horde.arbiter.  The API door, ``act(observation)`` and
 kernels the fast loop of experiments.jobs.run calls, with the agent's own
 generator, so both doors take the same decisions from the same draws.
 Agents are named ``brownian``, a map ``N<k>`` (place cells), ``N<k>v<V>`` (place
-x velocity cells), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, horde.object_vector)
-or a ``+``-joined set such as ``N3+N7v3+N23+O11`` (horde.modality);
+x velocity cells), ``O<m>`` / ``O<m>v<V>`` (object-vector cells, horde.modalities.object_vector)
+or a ``+``-joined set such as ``N3+N7v3+N23+O11`` (horde.modalities);
 a whole agent's configuration is one :class:`AgentConfig`.
 Everything a user wants to look at stays visible: ``table(map)`` is the map's
 ``Q[s, a, k]``, ``learner(name)`` a single learner's ``Q_k[s, a]`` (views,
@@ -24,14 +24,14 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from envs.waterworld.rngbox import BoxedRng
+from horde.rngbox import BoxedRng
 from horde import arbiter, learners
 from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
 from horde.learners import schedule_code, schedule_params
 from horde.maps import Board, MapArrays
-from horde.modality import MapSpec, maps_name, parse_maps, with_keep
+from horde.modalities import MapSpec, maps_name, parse_maps, with_keep
+from horde.modalities.velocity import VELOCITY_MAX, check_velocity_max
 from horde.nres import MapSet
-from horde.velocity import VELOCITY_MAX, check_velocity_max
 
 BROWNIAN = "brownian"
 ALPHA_MIN = 0.001
@@ -199,7 +199,7 @@ class AgentConfig:
 
     @property
     def maps(self) -> tuple[MapSpec, ...]:
-        """The maps (horde.modality.MapSpec, each keeping ``object_vector_keep``'s learners);
+        """The maps (horde.modalities.MapSpec, each keeping ``object_vector_keep``'s learners);
         () for brownian."""
         return () if self.is_brownian else with_keep(parse_maps(self.name),
                                                     self.object_vector_keep)
@@ -284,8 +284,8 @@ class NeoRLAgent:
     priority_rate: see AgentConfig (the current weights are ``w``: float64[2]);
     num_eois: creeps per step (sizes the buffers; the API door adapts to the
     observation); radius: the creeps' radius r (pixels), read by object-vector maps
-    (default: the GameParams' or env's given as extent, else the game's rule for the
-    extent, ``horde.maps.board_radius``).
+    (default: the GameParams' or env's given as extent, else ``horde.maps.DEFAULT_RADIUS``
+    on the default extent; on any other plain extent an object-vector map asks for it).
 
     Arrays (the state the compiled kernels work on): ``q: float32[total]`` all
     tables; ``mi, mf`` the compiled map arrays (horde.maps); ``qoff: int64[M + 1]``;
@@ -367,7 +367,7 @@ class NeoRLAgent:
         # Scratch buffers shared with the kernels: no allocation per step.
         self._y = np.zeros(self.arrays.max_learners, dtype=np.float32)
         self._qtot = np.zeros(learners.NUM_THRUSTS, dtype=np.float64)
-        self._boxed = BoxedRng()  # self.rng, boxed for the per-step kernel (envs.waterworld.rngbox)
+        self._boxed = BoxedRng()  # self.rng, boxed for the per-step kernel (horde.rngbox)
         self._st, self._kt, self._nst = self.arrays.stream_buffers()  # at decision time
         self._st_t, self._kt_t, self._nst_t = self.arrays.stream_buffers()  # after the step
         self._resize_eois(self.arrays.num_eois)
@@ -569,7 +569,7 @@ class NeoRLAgent:
 
     @property
     def rng_box(self):
-        """``rng`` boxed for compiled per-step calls (``envs.waterworld.rngbox``; remade if
+        """``rng`` boxed for compiled per-step calls (``horde.rngbox``; remade if
         ``rng`` is replaced): what :meth:`act` and the PettingZoo policy pass."""
         return self._boxed(self.rng)
 
@@ -665,11 +665,12 @@ class NeoRLAgent:
 
 
 def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_weights=None,
-               num_eois=None):
+               num_eois=None, radius=None):
     """The agent a config names, drawing from agent_generator(seed).
 
     extent: the board — (W − 2r, H − 2r), a GameParams or an env (then the creeps'
-    rewards give the EoI weights and their number the buffers, unless given).
+    rewards give the EoI weights, their number the buffers and their radius the
+    object-vector grids, unless given); radius: see NeoRLAgent.
     """
     if isinstance(config, str):
         config = AgentConfig(name=config)
@@ -689,7 +690,7 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       velocity_max=config.velocity_max, num_eois=num_eois,
                       learn_on=config.learn_on, object_vector_weight=config.object_vector_weight,
                       priorities=config.priorities, priority_rate=config.priority_rate,
-                      object_vector_keep=config.object_vector_keep,
+                      object_vector_keep=config.object_vector_keep, radius=radius,
                       **schedule_kwargs(config))
 
 

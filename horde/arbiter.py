@@ -130,7 +130,7 @@ def map_scales(maps, scale, board=None) -> np.ndarray:
     """float64[M]: scale_N for each map (maps: a name, resolutions or MapSpecs) on ``board``
     (a :class:`horde.maps.Board`, default the paper's), from its receptive field."""
     from horde.maps import Board
-    from horde.modality import as_specs
+    from horde.modalities import as_specs
 
     s = Scale.parse(scale)
     board = Board() if board is None else board
@@ -238,7 +238,7 @@ def _build_superposition(salt):
 
     @njit(cache=True)
     def act_boxed(q, mi, mf, body, eois, scales, epsilon, box, st, kt, nst, es, ek, qtot):
-        """:func:`act` drawing from ``box.rng`` (an ``envs.waterworld.rngbox.RngBox``, cheap to
+        """:func:`act` drawing from ``box.rng`` (a ``horde.rngbox.RngBox``, cheap to
         pass on every call: the API door's per-step entry point)."""
         salt  # cache key (horde._jit)
         return act(q, mi, mf, body, eois, scales, epsilon, box.rng, st, kt, nst, es, ek, qtot)

@@ -30,7 +30,7 @@ import numpy as np
 from horde import __version__
 from horde.agents import AgentConfig, BrownianAgent, NeoRLAgent, schedule_kwargs
 from horde.learners import table_offsets, visit_counts
-from horde.modality import as_specs
+from horde.modalities import as_specs
 
 FORMAT = "horde-checkpoint"
 FORMAT_VERSION = 3  # 3: visit counts; 2: maps by name ("N7v3"), velocity_max; 1, 2 read too

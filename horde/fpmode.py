@@ -35,7 +35,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from horde.place import MI_FLUSH
+from horde.modalities.base import MI_FLUSH
 
 FTZ_DAZ = 0x8040
 """MXCSR bits 15 (flush to zero) and 6 (denormals are zero)."""

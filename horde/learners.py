@@ -3,7 +3,7 @@
 Every target k of a map (for place cells ``N<n>``: every cell) owns one tabular
 Q-learner over the map's state s and the four thrusts a; its cumulant is 1 when
 the stream it learns from arrives at k (for place cells ``c_k = [s' == k]``,
-docs/method.md, "Learners"; other modalities: horde.modality).  All learners of
+docs/method.md, "Learners"; other modalities: horde.modalities).  All learners of
 one map live in one float32 table ``Q[s, a, k]`` (state, thrust, target), laid
 out so that the slices one transition touches are contiguous: the update reads
 ``Q[s', :, :]`` (4 rows of K floats) and writes ``Q[s, a, :]`` (one row), with
@@ -34,7 +34,7 @@ NUM_THRUSTS = 4  # up, left, right, down; the neoRL agent never uses NOOP (paper
 
 
 def _specs(maps):
-    from horde.modality import as_specs
+    from horde.modalities import as_specs
     return as_specs(maps)
 
 
@@ -105,7 +105,7 @@ def update_map(q, base, num_cells, s_tm1, a_tm1, s_t, k_t, alpha, gamma, termina
     states of the stream before / after the move; k_t: int64 the column of the learner
     whose target the stream is in after it (for a place map ``N<n>``, k_t == s_t: the new
     cell), or negative when that target keeps no learner (an object-vector map keeps
-    some only, horde.object_vector: then every cumulant is 0); a_tm1: int64 thrust.
+    some only, horde.modalities.object_vector: then every cumulant is 0); a_tm1: int64 thrust.
     alpha, gamma: float32; terminate: bool (Horde-style termination on arrival,
     docs/method.md).  y: float32[>= K] scratch for the targets (no allocation per step).
 
@@ -235,7 +235,7 @@ def _alpha_of_overload(alpha, i):
 
 
 def _build_stream_learners(salt):
-    """learn_streams and learn_learners, their numba cache keyed to horde.fpmode and horde.place."""
+    """learn_streams and learn_learners, their numba cache keyed to horde.fpmode and horde.modalities.base."""
 
     @njit(cache=True, inline="always")
     def learn_streams(q, mi, st_tm1, kt_tm1, a_tm1, st_t, kt_t, nst, alpha, gamma, terminate, y,
@@ -307,7 +307,7 @@ def _build_stream_learners(salt):
     return learn_streams, learn_learners
 
 
-learn_streams, learn_learners = _build_stream_learners(source_salt("horde.fpmode", "horde.place"))
+learn_streams, learn_learners = _build_stream_learners(source_salt("horde.fpmode", "horde.modalities.base"))
 
 
 def _build_learn_from_body(salt):

@@ -6,14 +6,15 @@ compiled entry points, written once here:
 - :func:`observe_streams` — each map's streams of the step: ``st[m, j]`` the state of
   stream j and ``kt[m, j]`` the target it is in, as the table column of the learner
   whose cumulant is 1 when the stream arrives there (a negative code, ``-1 - target``,
-  when the map keeps no learner for that target: ``horde.object_vector``); ``nst[m]``
+  when the map keeps no learner for that target: ``horde.modalities.object_vector``); ``nst[m]``
   streams (1 for place cells);
 - :func:`observe_eois` — for the arbiter, each EoI i's state row ``es[m, i]`` and
   table column ``ek[m, i]``: it reads ``Q[es, :, ek]`` of map m.
 
-Both dispatch on the map's kind to its modality's kernels (``horde.place`` for
-``N<n>``, ``horde.object_vector`` for ``O<m>``: one stream per EoI); a new modality adds its file, its ``register`` call and one branch in
-each of the two dispatchers below, and nothing in the loops that call them.
+Both dispatch on the map's kind to its modality's kernels (``horde.modalities.place``
+for ``N<n>``, ``horde.modalities.object_vector`` for ``O<m>``: one stream per EoI); a
+new modality adds its file to ``horde/modalities/``, its ``register`` line there and one
+branch in each of the two dispatchers below, and nothing in the loops that call them.
 
 Compiled map arrays (one row per map, built by :class:`MapArrays`):
 
@@ -22,7 +23,7 @@ Compiled map arrays (one row per map, built by :class:`MapArrays`):
                      flat buffer), flush (1: the agent's learners flush subnormals,
                      ``horde.fpmode``)
 ``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0), object-vector
-                     cells (E_x, E_y, vmax, keep) (``horde.object_vector``)
+                     cells (E_x, E_y, vmax, keep) (``horde.modalities.object_vector``)
 
 Streams buffers are ``int64[M, max streams]``; EoI buffers ``int64[M, C]``.
 """
@@ -34,19 +35,28 @@ import numpy as np
 from numba import njit
 
 from horde._jit import source_salt
-from horde.modality import MapSpec, as_specs
-from horde.place import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_FLUSH, MI_K, MI_KIND, MI_N, MI_QOFF,
-                         MI_S, MI_V, PLACE, place_readout, place_streams)
-from horde.object_vector import OBJECT_VECTOR, ov_readout, ov_streams
-from horde.velocity import VELOCITY_MAX, check_velocity_max
+from horde.modalities import MapSpec, as_specs
+from horde.modalities.base import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_FLUSH, MI_K, MI_KIND, MI_N,
+                                   MI_QOFF, MI_S, MI_V)
+from horde.modalities.object_vector import OBJECT_VECTOR, ov_readout, ov_streams
+from horde.modalities.place import PLACE, place_readout, place_streams
+from horde.modalities.velocity import VELOCITY_MAX, check_velocity_max
 
 __all__ = ["MI_KIND", "MI_N", "MI_V", "MI_K", "MI_S", "MI_QOFF", "MI_FLUSH", "MF_EX", "MF_EY", "MF_VMAX",
            "MF_AUX", "KERNEL_MODULES", "Board", "MapArrays", "observe_streams", "observe_eois"]
 
-KERNEL_MODULES = ("horde.nres", "horde.velocity", "horde.place", "horde.object_vector",
-                  "horde.fpmode", "horde.maps")
+KERNEL_MODULES = ("horde.cells", "horde.modalities.base", "horde.modalities.velocity",
+                  "horde.modalities.place", "horde.modalities.object_vector", "horde.fpmode",
+                  "horde.maps")
 """The files whose compiled code the dispatchers inline: the cache key of every kernel
 that calls them (``horde._jit``). A new modality adds its module here."""
+
+
+DEFAULT_EXTENT = (226.0, 226.0)
+DEFAULT_RADIUS = 12.0
+"""WaterWorld's default board as plain numbers: 250 x 250 pixels, creeps of radius 12, so
+the player's square is (250 - 24)². Any other board gives its own radius (an env's or
+GameParams' ``radius``): horde knows no game's rule for it."""
 
 
 @dataclass(frozen=True)
@@ -55,18 +65,27 @@ class Board:
 
     extent: (ex, ey) = (W - 2r, H - 2r), the square the body's capture-box centre lives
     in (``GameParams.extent``); velocity_max: pixels/s, the velocity grid's half-width;
-    radius: the creeps' radius r in pixels (``GameParams.radius``), by default the one
-    the game's rule r = round(0.047 W) gives the board of this extent
-    (:func:`board_radius`). Object-vector maps read W - r = ex + r and H - r = ey + r.
+    radius: the creeps' radius r in pixels (``GameParams.radius``). Object-vector maps
+    read W - r = ex + r and H - r = ey + r, so they need it: it defaults to
+    ``DEFAULT_RADIUS`` on the default extent and is None (not known) on any other, where
+    an object-vector map then asks for it; place maps never read it.
     """
 
-    extent: tuple[float, float] = (226.0, 226.0)
+    extent: tuple[float, float] = DEFAULT_EXTENT
     velocity_max: float = VELOCITY_MAX
     radius: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "velocity_max", check_velocity_max(self.velocity_max))
-        r = board_radius(self.extent) if self.radius is None else self.radius
+        r = self.radius
+        if r is None:
+            try:
+                default = tuple(float(v) for v in self.extent) == DEFAULT_EXTENT
+            except (TypeError, ValueError):
+                default = False
+            if not default:
+                return
+            r = DEFAULT_RADIUS
         if isinstance(r, bool) or not isinstance(r, (int, float, np.integer, np.floating)) \
                 or not np.isfinite(r) or r < 0:
             raise ValueError(f"Board.radius={self.radius!r}: must be a number of pixels >= 0")
@@ -79,26 +98,6 @@ class Board:
     @property
     def ey(self) -> float:
         return float(self.extent[1])
-
-
-def board_radius(extent) -> float:
-    """The creeps' radius r of the board whose player square is ``extent``: the game's rule.
-
-    r = round(0.047 W) depends on W only (PLE), so W is the smallest width with
-    W - 2r >= ex (``GameParams.extent``), as ``experiments.views.inspection.board_size`` finds it.
-    """
-    from envs.waterworld.params import GameParams
-
-    ex = float(extent[0])
-    if not np.isfinite(ex) or ex <= 0:
-        raise ValueError(f"extent must be a pair of positive floats (ex, ey), got {extent!r}")
-    w = max(32, int(ex))
-    while w <= 4096 and GameParams(width=w).extent[0] < ex:
-        w += 1
-    if w > 4096:
-        raise ValueError(f"extent {extent!r}: no board of width 32..4096 has a player square "
-                         "that wide; pass the creeps' radius explicitly")
-    return float(GameParams(width=w).radius)
 
 
 class MapArrays:

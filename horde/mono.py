@@ -4,7 +4,7 @@ It is the "single-headed" learner the paper argues against (docs/baselines.md):
 the same information a neoRL agent of one N x N map uses — where the body is
 and where the creeps are — but folded into one state and learnt as one
 control problem.  Its state is the joint (body's cell, nearest GOOD creep's
-cell, nearest BAD creep's cell) in an N x N place map (:func:`horde.nres.cell_of`,
+cell, nearest BAD creep's cell) in an N x N place map (:func:`horde.cells.cell_of`,
 the frame of every place map), index ``(body * N² + good) * N² + bad``: N⁶
 states x 4 thrusts in one float32 table ``Q[s, a]``, zero at the start.
 "Nearest" is by squared Euclidean distance from the body to the creep's centre
@@ -27,7 +27,7 @@ from numba import njit
 from horde._jit import source_salt
 from horde.arbiter import select_action
 from horde.learners import NUM_THRUSTS
-from horde.nres import cell_of
+from horde.cells import cell_of
 
 MAX_RESOLUTION = 20
 """Largest N: the table holds N⁶ x 4 float32, 1 GB at N = 20 (N = 7: 1.9 MB)."""
@@ -117,4 +117,4 @@ def _build_kernels(salt):
 
 
 joint_state, q_learning_update, mono_action = _build_kernels(
-    source_salt("horde.nres", "horde.arbiter", "horde.learners"))
+    source_salt("horde.cells", "horde.arbiter", "horde.learners"))

@@ -10,8 +10,9 @@ EoI can occupy is a cell the agent can reach.  Each cell of each map owns one
 learner; a :class:`MapSet` names them with a stable global index
 ``learner_<i>`` (maps in the order given, cells row-major) and a readable label
 ``N7[row,col]``.  Both forms (and a plain int) are accepted wherever a learner
-is named.  The cell lookup used in the hot loop is the compiled :func:`cell_of`;
-the Python methods call the very same function, so the two never disagree.
+is named.  The cell lookup used in the hot loop is the compiled :func:`cell_of`
+(``horde.cells``, re-exported here); the Python methods call the very same
+function, so the two never disagree.
 """
 from __future__ import annotations
 
@@ -21,7 +22,9 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence, Union
 
 import numpy as np
-from numba import njit
+
+from horde.cells import axis_bin, cell_of, cells_of, centred_bin  # noqa: F401 (the kernels' home)
+from horde.modalities import as_specs, parse_map, parse_maps
 
 LearnerName = Union[int, np.integer, str]
 
@@ -29,56 +32,8 @@ _LABEL_RE = re.compile(r"^\s*([A-Za-z]+\d+(?:v\d+)?)\s*\[\s*(-?\d+)\s*,\s*(-?\d+
 _INDEX_RE = re.compile(r"^\s*learner_(\d+)\s*$")
 
 
-@njit(cache=True, inline="always")
-def axis_bin(u, extent, n):
-    """Interval of one coordinate: ``floor(u / extent * n)`` clipped to [0, n-1].
-
-    u: float64 position (pixels); extent: float64 side of the tiled square;
-    n: int64 resolution.  Returns int64.  The division comes before the
-    multiplication, exactly as docs/method.md writes it, so that Python and
-    compiled callers agree to the bit.
-    """
-    b = math.floor(u / extent * n)
-    if b < 0:
-        return 0
-    if b > n - 1:
-        return n - 1
-    return int(b)
-
-
-@njit(cache=True, inline="always")
-def centred_bin(u, half, n):
-    """Interval of a coordinate on a grid centred on 0: ``floor((u + half) / (2 half) * n)``
-    clipped to [0, n-1] — :func:`axis_bin` of ``u + half`` over ``2 half``, the same
-    operations in the same order. The velocity cells and the object-vector cells use it.
-    """
-    return axis_bin(u + half, 2.0 * half, n)
-
-
-@njit(cache=True, inline="always")
-def cell_of(x, y, n, ex, ey):
-    """Cell index ``row * n + col`` of position (x, y) in a map of resolution n.
-
-    x, y: float64 pixels in the capture-box-centre frame; n: int64;
-    ex, ey: float64 extent of the tiled square.  Returns int64 in [0, n*n).
-    """
-    return axis_bin(y, ey, n) * n + axis_bin(x, ex, n)
-
-
-@njit(cache=True, inline="always")
-def cells_of(x, y, ns, ex, ey, out):
-    """Cells of (x, y) in every map of a set: ``out[m] = cell_of(x, y, ns[m], ...)``.
-
-    ns: int64[M] resolutions; out: int64[M] (written in place, no allocation).
-    """
-    for m in range(ns.shape[0]):
-        out[m] = cell_of(x, y, ns[m], ex, ey)
-
-
 def parse_map_name(name: str) -> int:
     """``"N7"`` -> 7: the resolution of a place map. Raises ValueError for anything else."""
-    from horde.modality import parse_map
-
     spec = parse_map(name)
     if not spec.is_place or spec.v_given:
         raise ValueError(f"bad map name {name!r}: expected a place map 'N<k>' with k >= 1, e.g. 'N7'")
@@ -89,10 +44,8 @@ def parse_resolutions(name: str) -> tuple[int, ...]:
     """``"N3+N7+N23"`` -> (3, 7, 23); ``"N10"`` -> (10,): a set of place maps only.
 
     Raises ValueError for an empty part, a bad part, N0, a map listed twice, or a map
-    of another modality (for those use ``horde.modality.parse_maps``).
+    of another modality (for those use ``horde.modalities.parse_maps``).
     """
-    from horde.modality import parse_maps
-
     specs = parse_maps(name)
     other = [s.name for s in specs if not s.is_place or s.v_given]
     if other:
@@ -184,7 +137,7 @@ class MapSet:
     """An ordered set of maps (any modalities) and the names of their learners.
 
     maps: a name (``"N3+N7v3+N23"``), resolutions (place maps, e.g. (3, 7, 23)) or
-    MapSpecs (horde.modality); extent: (ex, ey) as for PlaceCellMap. Learner ``i``
+    MapSpecs (horde.modalities); extent: (ex, ey) as for PlaceCellMap. Learner ``i``
     (global, ``learner_<i>``) belongs to map ``m`` with
     ``offsets[m] <= i < offsets[m + 1]``, in column ``j = i - offsets[m]`` of the map's
     table, aimed at target ``specs[m].learners[j]`` (``j`` itself for place maps: every
@@ -198,8 +151,6 @@ class MapSet:
     """
 
     def __init__(self, maps: Sequence[int] | str = (3, 7, 23), extent=(226.0, 226.0)):
-        from horde.modality import as_specs
-
         self.specs = as_specs(maps)
         self.extent = _validate_extent(extent)
         self.resolutions = tuple(s.n for s in self.specs)
@@ -241,8 +192,6 @@ class MapSet:
         A bare n names the place map ``N<n>`` (or the only map of resolution n).
         """
         if isinstance(map_, str):
-            from horde.modality import parse_map
-
             try:
                 key = parse_map(map_).key
             except ValueError as exc:

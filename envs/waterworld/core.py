@@ -389,7 +389,7 @@ def env_step(kp, player, creeps, action, rng, continuing, out_obs, out_info, out
 
 @njit(cache=True)
 def env_decide_boxed(kp, player, creeps, action, box, continuing, out_obs, out_info, out_seen):
-    """``env_decide`` drawing from ``box.rng`` (an ``rngbox.RngBox``: cheap to pass per step)."""
+    """``env_decide`` drawing from ``box.rng`` (a ``horde.rngbox.RngBox``: cheap to pass per step)."""
     return env_decide(kp, player, creeps, action, box.rng, continuing, out_obs, out_info, out_seen)
 
 

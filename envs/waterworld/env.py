@@ -16,7 +16,7 @@ from .core import (BAD, DEAD_BOARD, GOOD, PLAY_ON, deal_board, env_decide_boxed,
                    set_swapped, write_observation)
 from .params import GameParams
 from .render import BoardView, draw_board
-from .rngbox import BoxedRng
+from horde.rngbox import BoxedRng
 from .state import WaterWorldState
 
 _BODY_AFTER = 4  # env_decide's out_info: post-move x, y, vx, vy, then n_good, n_bad
@@ -136,7 +136,7 @@ class WaterWorldEnv(gym.Env):
         self._obs = np.zeros(params.obs_size, dtype=np.float64)
         self._info = np.zeros(6, dtype=np.float64)
         self._seen = np.zeros((params.num_creeps, 3), dtype=np.float64)  # x, y, caught
-        self._boxed = BoxedRng()  # np_random, boxed for the per-step kernel (rngbox)
+        self._boxed = BoxedRng()  # np_random, boxed for the per-step kernel (horde.rngbox)
         self._over = False
         self._view = BoardView(params.fps)
 

@@ -145,3 +145,26 @@ class GameParams:
         kp[KP_FRAME_SKIP] = self.frame_skip
         kp[KP_PAYING] = 1.0  # GOOD pays reward_good (core.set_swapped changes it)
         return kp
+
+
+def board_radius(extent) -> float:
+    """The creeps' radius r of the board whose player square is ``extent``: the game's rule.
+
+    r = round(0.047 W) depends on W only (PLE), so W is the smallest width with
+    W - 2r >= ex (``GameParams.extent``), as ``experiments.views.inspection.board_size``
+    finds it. For an agent built from a plain extent (``horde.maps.Board`` takes r as a
+    number and knows no game's rule).
+    """
+    try:
+        ex = float(extent[0])
+    except (TypeError, ValueError, IndexError):
+        raise ValueError(f"extent must be a pair of positive floats (ex, ey), got {extent!r}") from None
+    if not np.isfinite(ex) or ex <= 0:
+        raise ValueError(f"extent must be a pair of positive floats (ex, ey), got {extent!r}")
+    w = max(32, int(ex))
+    while w <= 4096 and GameParams(width=w).extent[0] < ex:
+        w += 1
+    if w > 4096:
+        raise ValueError(f"extent {extent!r}: no board of width 32..4096 has a player square "
+                         "that wide; pass the creeps' radius explicitly")
+    return float(GameParams(width=w).radius)

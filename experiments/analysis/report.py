@@ -35,8 +35,8 @@ same sentence with their verdicts, reported beside the claim's and not part of i
 
 Claim 6 (moving rewards, docs/moving-rewards.md) reads a moving-rewards sweep
 (``horde run moving-rewards``): its agents appear as ``<agent> (<priorities>)`` and
-``<agent> (<priorities>, control)``, and recovery after the swap is measured by
-experiments.jobs.moving_rewards.
+``<agent> (<priorities>, control)`` (experiments.analysis.moving), and recovery after
+the swap is measured by experiments.analysis.recovery.
 """
 from __future__ import annotations
 
@@ -172,7 +172,7 @@ def find_results(paths: Iterable[str | Path]) -> tuple[list[Path], dict[str, str
     points) and a folder of run files without a manifest.
     Hidden folders are not searched.
     """
-    from experiments.jobs.moving_rewards import is_moving_sweep
+    from experiments.analysis.moving import is_moving_sweep
 
     dirs: list[Path] = []
     skipped: dict[str, str] = {}
@@ -214,7 +214,7 @@ def load_results(paths: Iterable[str | Path]) -> dict[str, AgentData]:
     naming both with their runs and steps: the report would silently mix
     experiments otherwise.  Name the directories to report instead.
     """
-    from experiments.jobs.moving_rewards import find_moving, load_moving, is_moving_sweep
+    from experiments.analysis.moving import find_moving, load_moving, is_moving_sweep
 
     paths = list(paths)
     for p in map(Path, paths):
@@ -607,7 +607,8 @@ def _faster_verdict(learned, other) -> str:
 
 def recovery_stats(data: dict[str, AgentData], agent: str, priorities: str) -> dict[str, Any] | None:
     """Recovery (paired bootstrap CI) and reward per step after the swap of one agent and mode."""
-    from experiments.jobs.moving_rewards import RECOVERY_WINDOW, agent_label, recovery_ci
+    from experiments.analysis.moving import agent_label
+    from experiments.analysis.recovery import RECOVERY_WINDOW, recovery_ci
 
     sw, ctl = data.get(agent_label(agent, priorities, False)), data.get(agent_label(agent, priorities, True))
     if sw is None or ctl is None or sw.swap_rewards_at is None or sw.reward.shape != ctl.reward.shape:
@@ -634,7 +635,8 @@ def _at_most_verdict(lo: float, hi: float, bound: float) -> str:
 def _recovery_info(data: dict[str, AgentData], agent: str, priorities: str,
                    r: dict[str, Any] | None) -> list[dict[str, Any]]:
     """The information rows of one agent and mode: recovery, reward per step after the swap."""
-    from experiments.jobs.moving_rewards import RECOVERY_WINDOW, agent_label
+    from experiments.analysis.moving import agent_label
+    from experiments.analysis.recovery import RECOVERY_WINDOW
 
     if r is None:
         return []
@@ -650,7 +652,8 @@ def _recovery_info(data: dict[str, AgentData], agent: str, priorities: str,
 
 
 def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
-    from experiments.jobs.moving_rewards import RECOVERY_FRACTION, RECOVERY_WINDOW, agent_label, pairs
+    from experiments.analysis.moving import agent_label, pairs
+    from experiments.analysis.recovery import RECOVERY_FRACTION, RECOVERY_WINDOW
 
     statement = "Changing priorities during an agent's lifetime does not require retraining."
     criterion = (f"rewards swapped mid-run (moving-rewards); recovery = first t >= 0 at which the run-averaged "
@@ -665,7 +668,7 @@ def claim6(data: dict[str, AgentData]) -> dict[str, Any]:
                  f"inconclusive if it loses nothing measurable at the swap (the 95% CI of its loss over "
                  f"the first window, control minus swapped, reaches 0): then it had nothing to retrain")
     from experiments.config import agent_kind
-    from experiments.jobs.moving_rewards import REWARD_LEARNERS
+    from experiments.analysis.moving import REWARD_LEARNERS
 
     found = pairs(data)
     agents = list(dict.fromkeys(a for a, _, _ in found if agent_kind(a) == "neorl"))
@@ -754,7 +757,7 @@ def run_size(claim: dict[str, Any], data: dict[str, AgentData]) -> dict[str, Any
     """
     names = [n for n in CLAIM_AGENTS[claim["claim"]] if n in data]
     if claim["claim"] == 6:  # the moving-rewards experiment's agents
-        from experiments.jobs.moving_rewards import parse_label
+        from experiments.analysis.moving import parse_label
 
         names = [n for n in data if parse_label(n)]
     if claim["claim"] == 1 and not any(n in SINGLE for n in names):
@@ -778,7 +781,7 @@ def build_report(paths: Iterable[str | Path]) -> dict[str, Any]:
     ``paths``), and ``skipped``, the directories left out with the reason.
     Each claim carries the size of the runs behind it (:func:`run_size`).
     """
-    from experiments.jobs.moving_rewards import find_moving
+    from experiments.analysis.moving import find_moving
 
     paths = list(paths)
     dirs, skipped = find_results(paths)

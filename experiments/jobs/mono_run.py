@@ -81,7 +81,7 @@ def _build_loop(salt):
     return mono_loop
 
 
-mono_loop = _build_loop(source_salt("horde.mono", "horde.nres", "horde.arbiter", "horde.learners",
+mono_loop = _build_loop(source_salt("horde.mono", "horde.cells", "horde.arbiter", "horde.learners",
                                     "envs.waterworld.core", "envs.waterworld.params"))
 
 

@@ -12,103 +12,31 @@ Layout: ``OUT/sweep.json`` and one results directory per point,
 (``horde report OUT``, claim 6) reads such a sweep as agents named
 ``<agent> (<priorities>)`` (swapped) and ``<agent> (<priorities>, control)``.
 
-Recovery (``experiments.analysis.recovery``, re-exported here): on the curves averaged
+The reading half (labels, pairs, the sweeps on disk: ``experiments.analysis.moving``), the
+figure (``experiments.views.moving_figure``) and recovery are defined below the job and
+re-exported here. Recovery (``experiments.analysis.recovery``): on the curves averaged
 over runs, the first t >= 0 such that the swapped agent's mean reward over
 ``[swap + t, swap + t + W)`` (W = ``RECOVERY_WINDOW``) is at least ``RECOVERY_FRACTION``
 of the control's over the same window; ``inf`` ("never") if no such window fits in the run.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Any, Iterable
-
-import numpy as np
+from typing import Any
 
 from experiments import store
 from experiments.jobs import batch
 
+from experiments.analysis.moving import (CONTROL, PRIORITY_FREE, REWARD_LEARNERS,  # noqa: F401
+                                         agent_label, find_moving, is_moving_sweep, load_moving,
+                                         pairs, parse_label)
 from experiments.analysis.recovery import (CI_STEP, NEVER, RECOVERY_FRACTION,  # noqa: F401
                                            RECOVERY_WINDOW, recovery, recovery_ci)
-
-CONTROL = "control"
-
-
-# --------------------------------------------------------------------------- the results
-def agent_label(agent: str, priorities: str, control: bool) -> str:
-    """How the report names an agent of a moving-rewards point: ``N7 (learned)``, ``N7 (learned, control)``."""
-    return f"{agent} ({priorities}, {CONTROL})" if control else f"{agent} ({priorities})"
-
-
-def parse_label(label: str) -> tuple[str, str, bool] | None:
-    """(agent, priorities, control) of a label made by :func:`agent_label`, else None."""
-    head, sep, tail = label.partition(" (")
-    if not sep or not tail.endswith(")"):
-        return None
-    parts = [p.strip() for p in tail[:-1].split(",")]
-    if len(parts) == 1:
-        return head, parts[0], False
-    if len(parts) == 2 and parts[1] == CONTROL:
-        return head, parts[0], True
-    return None
-
-
-def is_moving_sweep(d: Path) -> bool:
-    """Whether ``d`` is a sweep over ``swap_rewards_at`` (a moving-rewards experiment)."""
-    try:
-        sweep = store.read_json(d / "sweep.json", "")
-    except ValueError:
-        return False
-    return any(k == "swap_rewards_at" for k, _ in sweep.get("grid", []))
-
-
-def find_moving(paths: Iterable[str | Path]) -> list[Path]:
-    """Moving-rewards sweeps named by ``paths`` or found below them (any depth)."""
-    found = []
-    for p in map(Path, paths):
-        if not p.is_dir():
-            continue
-        for d in [p, *sorted(q.parent for q in p.rglob("sweep.json"))]:
-            if is_moving_sweep(d) and d.resolve() not in {f.resolve() for f in found}:
-                found.append(d)
-    return found
-
-
-def load_moving(d: Path) -> list[tuple[str, np.ndarray, str, int | None]]:
-    """Every (label, reward int8[R, T], source dir, swap step) of a moving-rewards sweep."""
-    sweep = store.read_json(d / "sweep.json", f"{d}: no sweep.json")
-    out = []
-    for p in sweep.get("points", []):
-        values = p["values"]
-        pri = values.get("priorities", sweep.get("base", {}).get("priorities", "static"))
-        swap = values.get("swap_rewards_at", sweep.get("base", {}).get("swap_rewards_at"))
-        pd = d / p["dir"]
-        if not (pd / store.MANIFEST).is_file():
-            continue
-        for agent in store.list_agents(pd):
-            reward = store.load_agent(pd, agent)["reward"]
-            out.append((agent_label(agent, pri, swap is None), reward, str(pd), swap))
-    return out
-
-
-def pairs(data: dict[str, Any]) -> list[tuple[str, str, str]]:
-    """(agent, priorities, swapped label) for every swapped agent of ``data`` whose control is there too."""
-    out = []
-    for label in data:
-        parsed = parse_label(label)
-        if parsed and not parsed[2] and agent_label(parsed[0], parsed[1], True) in data:
-            out.append((parsed[0], parsed[1], label))
-    return out
+from experiments.views.moving_figure import FIGURE_STEM, MODES, figure  # noqa: F401
 
 
 # --------------------------------------------------------------------------- the job
-REWARD_LEARNERS = ("mono", "dqn", "ppo")
-"""Agent kinds (experiments.config.agent_kind) that learn from the reward alone: claim 6
-compares learned priorities with them (experiments.analysis.report)."""
-PRIORITY_FREE = ("brownian", *REWARD_LEARNERS)
-"""Agent kinds without priorities: they run once per swap setting, at ``priorities=static``,
-and the report names them ``mono-N7 (static)`` etc."""
-
-
 def agents_at(point) -> list[str]:
     """The agents of a moving-rewards grid point: every agent at ``static``, the neoRL agents elsewhere."""
     from experiments.config import agent_kind
@@ -194,75 +122,3 @@ def screen_claim6(c6: dict[str, Any]) -> list[str]:
         lines.append(f"goal, not the claim (learned priorities recover within {RECOVERY_GOAL:,} steps): "
                      + ", ".join(goal))
     return lines
-
-
-# --------------------------------------------------------------------------- the figure
-FIGURE_STEM = "moving-rewards"
-MODES = ("static", "oracle", "learned")
-
-
-def _binned(reward: np.ndarray, start: int, stop: int, width: int
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(bin centres relative to ``start`` of the range, run-averaged reward per step in each bin,
-    the half-width of its 95% t-interval over runs)."""
-    from experiments.analysis.stats import t975
-
-    stop = start + (stop - start) // width * width
-    per_run = reward[:, start:stop].astype(np.float64).reshape(reward.shape[0], -1, width).mean(axis=2)
-    curve = per_run.mean(axis=0)
-    r = per_run.shape[0]
-    half = (t975(r - 1) * per_run.std(axis=0, ddof=1) / np.sqrt(r) if r > 1
-            else np.full_like(curve, np.nan))
-    return np.arange(curve.size) * width + width / 2, curve, half
-
-
-def figure(data: dict[str, Any], path: str | Path, before: int = 15_000, after: int = 30_000,
-           zoom: tuple[int, int] = (2_000, 6_000), width: int = 1_000, zoom_width: int = 250) -> Path:
-    """Reward per step around the swap, per agent: swapped runs of each priorities mode and controls.
-
-    data: the report's agents (experiments.analysis.report.load_results of a moving-rewards sweep).
-    Top row: ``before`` steps before to ``after`` after the swap, bins of ``width`` steps;
-    bottom row: the zoom (steps before, after) in bins of ``zoom_width``.
-    """
-    from experiments.config import agent_kind
-    from experiments.views.plots import _pyplot
-
-    plt = _pyplot()
-    agents = list(dict.fromkeys(a for a, _, _ in pairs(data)))
-    fig, axes = plt.subplots(2, len(agents), figsize=(4.2 * len(agents), 6.4), squeeze=False)
-    colours = {"static": "tab:red", "oracle": "tab:green", "learned": "tab:blue"}
-    for j, a in enumerate(agents):
-        for row, (b, f, w) in enumerate(((before, after, width), (zoom[0], zoom[1], zoom_width))):
-            ax = axes[row, j]
-            for mode in MODES:
-                sw, ctl = data.get(agent_label(a, mode, False)), data.get(agent_label(a, mode, True))
-                if sw is None or sw.swap_rewards_at is None:
-                    continue
-                s = sw.swap_rewards_at
-                lo, hi = max(0, s - b), min(sw.steps, s + f)
-                x, y, e = _binned(sw.reward, lo, hi, w)
-                ax.plot(x + lo - s, y * 1000, color=colours[mode], label=f"{mode}, swapped")
-                ax.fill_between(x + lo - s, (y - e) * 1000, (y + e) * 1000, color=colours[mode],
-                                alpha=0.15, lw=0)
-                if ctl is not None and mode != "oracle":  # oracle's control is static's (same runs)
-                    x, y, e = _binned(ctl.reward, lo, hi, w)
-                    ax.plot(x + lo - s, y * 1000, color=colours[mode], ls=":", lw=1.2,
-                            label=f"{mode}, control (no swap)")
-            ax.axvline(0, color="k", lw=0.8)
-            ax.axhline(0, color="grey", lw=0.5)
-            name = f"{a} (no priorities: red is its run)" if agent_kind(a) in PRIORITY_FREE else a
-            ax.set_title(name if row == 0 else f"{a}: {b:,} before to {f:,} after", fontsize=10)
-            ax.set_xlabel(f"steps from the swap (one point per {w:,}-step bin)")
-            if j == 0:
-                ax.set_ylabel(f"reward per 1,000 steps\n(rate in {w:,}-step bins)")
-    h, lab = axes[0, 0].get_legend_handles_labels()
-    runs = next(iter(data.values())).runs if data else 0
-    fig.legend(h, lab, loc="lower center", ncol=5, fontsize=8, frameon=False)
-    fig.suptitle(f"Moving rewards: GOOD and BAD swap roles at the vertical line ({runs} runs "
-                 "each; bands: 95% CI of the swapped runs' mean)", fontsize=11)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path

@@ -44,7 +44,7 @@ def _build_kernels(salt):
 
         obs: float64[4 + 3C] the arbiter's observation; eois: float64[C, 3] scratch, filled
         with (x, y, w) per creep, w = w_good / w_bad by kind; box: the arbiter's Generator
-        in an ``envs.waterworld.rngbox.RngBox`` (cheap to pass per step); mi, mf: the compiled map
+        in a ``horde.rngbox.RngBox`` (cheap to pass per step); mi, mf: the compiled map
         arrays; st, kt, nst, es, ek, qtot: scratch (written: the maps' streams, the EoIs'
         readings and Q_tot, horde.arbiter.act). Learner i answers
         ``argmax_a Q[s_learners[i], a, cell[i]]`` (lowest thrust on ties, no draw) into
@@ -182,13 +182,13 @@ class HordePolicy:
         self._first_multi = np.array([maps_multi.index(m) for m in self._maps_multi.tolist()],
                                      dtype=np.int64)
         self._base, self._num_cells, self._cell = _learner_arrays(a, one)
-        # V² of each one-stream learner's map: its target is its state // V² (horde.velocity)
+        # V² of each one-stream learner's map: its target is its state // V² (horde.modalities.velocity)
         self._v2 = np.array([a.specs[m].v ** 2 for _, m, _ in one], dtype=np.int64)
         self._cell_change = config.learn_on == "cell_change"
         self._streams = p.num_creeps
         self._m_base, self._m_num_cells, self._m_cell = _learner_arrays(a, multi)
         self._m_target = np.array([k for _, _, k in multi], dtype=np.int64)  # what pays each
-        # the target a stream's state is in: its base state (s // V², horde.velocity)
+        # the target a stream's state is in: its base state (s // V², horde.modalities.velocity)
         self._m_vv = np.array([a.specs[m].v ** 2 for _, m, _ in multi], dtype=np.int64)
         # act(): each learner answers for one state (a multi-stream learner for its first)
         self._act_base = np.concatenate([self._base, self._m_base])

@@ -99,7 +99,7 @@ def make_agent_for(agent: str | None, checkpoint, params, seed: int, train_steps
     if train_steps:
         return run(params, config, int(train_steps), int(seed), keep_agent=True).agent
     return make_agent(config, params.extent, int(seed),
-                      eoi_weights=(params.reward_good, params.reward_bad))
+                      eoi_weights=(params.reward_good, params.reward_bad), radius=params.radius)
 
 
 def default_grid(agent) -> int | None:

@@ -174,7 +174,7 @@ def velocity_axis_range(agent, spec, i: int, axis: str) -> str:
 
 def _velocity_index(agent, spec, velocity) -> tuple[int, int]:
     """(vrow, vcol) of the velocity cell holding ``velocity`` in map ``spec``."""
-    from horde.velocity import velocity_axis
+    from horde.modalities.velocity import velocity_axis
 
     vx, vy = velocity
     return (int(velocity_axis(vy, agent.velocity_max, spec.v)),

@@ -26,7 +26,7 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
         raise ValueError(f"steps must be >= 1, got {steps}")
     config = AgentConfig(name=agent_name)
     env = WaterWorldEnv(render_mode=render_mode, grid=grid)
-    agent = make_agent(config, extent=env.params.extent, seed=seed)
+    agent = make_agent(config, extent=env.params.extent, seed=seed, radius=env.params.radius)
     obs, _ = env.reset(seed=seed)
     total = good = bad = resets = 0
     t0 = t1 = time.perf_counter()

@@ -440,15 +440,16 @@ def plot_agents(paths: Iterable[str | Path], agents: Iterable[str], figures: str
 def plot_all(paths: Iterable[str | Path], window: int = DEFAULT_WINDOW) -> list[Path]:
     """The figures of every results directory under ``paths``, and of every moving-rewards sweep
     there (its figure, OUT/moving-rewards.png); ValueError if there is nothing to draw."""
+    from experiments.analysis.moving import find_moving
     from experiments.analysis.report import experiment_dirs, load_results
-    from experiments.jobs import moving_rewards
+    from experiments.views import moving_figure
 
     paths = list(paths)
     written = []
     for d in experiment_dirs(paths):
         written += plot_dir(d, window)
-    for d in moving_rewards.find_moving(paths):
-        written.append(moving_rewards.figure(load_results([d]), d / f"{moving_rewards.FIGURE_STEM}.png"))
+    for d in find_moving(paths):
+        written.append(moving_figure.figure(load_results([d]), d / f"{moving_figure.FIGURE_STEM}.png"))
     if not written:
         raise ValueError(f"nothing to plot under {', '.join(map(str, paths))}: no results directory "
                          f"(with manifest.json) nor moving-rewards sweep")

@@ -23,7 +23,8 @@ def test_kernels_are_keyed_to_their_dependencies():
     from horde import arbiter, learners, maps
 
     mods = maps.KERNEL_MODULES
-    assert {"horde.nres", "horde.velocity", "horde.place", "horde.maps"} <= set(mods)
+    assert {"horde.cells", "horde.modalities.base", "horde.modalities.velocity",
+            "horde.modalities.place", "horde.modalities.object_vector", "horde.maps"} <= set(mods)
     # the salt is a closure value of each factory-built kernel, so numba's cache key holds it
     for kernel, deps in [(maps.observe_streams, mods[:-1]),
                          (learners.learn_from_body, mods),

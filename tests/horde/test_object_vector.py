@@ -11,7 +11,8 @@ from envs.waterworld.state import WaterWorldState
 from experiments.jobs.run import run
 from horde.agents import AgentConfig, make_agent
 from horde.checkpoint import load, save
-from horde.maps import Board, MapArrays, board_radius, observe_eois, observe_streams
+from envs.waterworld.params import board_radius
+from horde.maps import Board, MapArrays, observe_eois, observe_streams
 from horde.modality import modalities, parse_maps, with_keep
 
 P = GameParams()
@@ -400,3 +401,14 @@ def test_every_map_is_scaled_by_its_receptive_field():
     assert map_scales("O5", "area", wide)[0] == pytest.approx((362 * 5 / 762) * (262 * 5 / 562))
     a = make_agent(AgentConfig("N7v3+O11v5"), P)
     assert a.scales.tolist() == [49.0, o11] and 26 < o11 < 28  # O11 scales like an N5.2
+
+
+def test_a_board_of_plain_numbers_without_a_radius_serves_place_maps_only():
+    # horde knows no game's radius rule: off the default extent, r is a number the caller gives
+    assert Board().radius == P.radius == 12.0 and Board((100.0, 100.0)).radius is None
+    assert MapArrays("N5v2", Board((100.0, 100.0))).mf[0, :2].tolist() == [100.0, 100.0]
+    with pytest.raises(ValueError, match="radius"):
+        MapArrays("O5", Board((100.0, 100.0)))
+    g = GameParams(width=124, height=124)
+    assert MapArrays("O5", Board(g.extent, radius=board_radius(g.extent))).mf[0, :2].tolist() == \
+        [124 - g.radius] * 2
