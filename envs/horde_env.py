@@ -31,6 +31,7 @@ from horde._jit import source_salt
 from horde.maps import KERNEL_MODULES, Board, MapArrays, observe_streams
 from horde.modalities import as_specs, maps_name, with_keep
 from horde.nres import MapSet, PlaceCellMap, parse_map_name, validate_resolutions
+from horde.modalities.heading import refuse_headings
 from horde.modalities.velocity import VELOCITY_MAX
 
 from .waterworld.core import DEAD_BOARD, PLAY_ON, deal_board, env_decide_boxed, write_observation
@@ -234,6 +235,7 @@ class WaterWorldHordeEnv(ParallelEnv):
                              "keeps; 0: the centre learner alone)")
         self.object_vector_keep = int(object_vector_keep)
         self.specs = with_keep(_check_maps(maps, resolutions, params), self.object_vector_keep)
+        refuse_headings(self.specs, "WaterWorld's player")
         self.maps = maps_name(self.specs)
         self.resolutions = tuple(sp.n for sp in self.specs)
         self.mapset = MapSet(self.specs, params.extent)

@@ -31,6 +31,7 @@ from horde.learners import schedule_code, schedule_params
 from horde.maps import Board, MapArrays
 from horde.modalities import MapSpec, maps_name, parse_maps, with_keep
 from horde.modalities.velocity import VELOCITY_MAX, check_velocity_max
+from horde.modalities.heading import refuse_headings
 from horde.nres import MapSet
 
 BROWNIAN = "brownian"
@@ -320,6 +321,9 @@ class NeoRLAgent:
         self.arrays = MapArrays(self.specs, Board(self.extent, self.config.velocity_max, radius),
                                 num_eois)
         self.mi, self.mf, self.qoff = self.arrays.mi, self.arrays.mf, self.arrays.qoff
+        self.headed = any(sp.h > 1 for sp in self.specs)
+        """Whether a map has a heading suffix (then only the neutral observation's door,
+        ``horde.navigation``, can drive it: the WaterWorld vector has no heading)."""
         total = self.arrays.total_floats
         if tables is None:
             try:
@@ -545,6 +549,8 @@ class NeoRLAgent:
 
     def _observed_eois(self, observation) -> tuple[np.ndarray, np.ndarray]:
         """(the observation as float64, the agent's EoI buffer filled from it)."""
+        if self.headed:
+            refuse_headings(self.specs, "the observation vector (x, y, vx, vy, creeps...)")
         obs = np.asarray(observation, dtype=np.float64)
         if obs.ndim != 1 or obs.size < 4 or (obs.size - 4) % 3:
             raise ValueError(f"observation must be float[4 + 3C] (x, y, vx, vy, creeps...), "

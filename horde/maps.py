@@ -23,7 +23,9 @@ Compiled map arrays (one row per map, built by :class:`MapArrays`):
                      flat buffer), flush (1: the agent's learners flush subnormals,
                      ``horde.fpmode``)
 ``mf: float64[M, 4]`` the modality's reals: place cells (ex, ey, vmax, 0), object-vector
-                     cells (E_x, E_y, vmax, keep) (``horde.modalities.object_vector``)
+                     cells (E_x, E_y, vmax, keep) (``horde.modalities.object_vector``),
+                     place cells with a heading suffix (ex, ey, vmax, H)
+                     (``horde.modalities.heading``)
 
 Streams buffers are ``int64[M, max streams]``; EoI buffers ``int64[M, C]``.
 """
@@ -38,6 +40,7 @@ from horde._jit import source_salt
 from horde.modalities import MapSpec, as_specs
 from horde.modalities.base import (MF_AUX, MF_EX, MF_EY, MF_VMAX, MI_FLUSH, MI_K, MI_KIND, MI_N,
                                    MI_QOFF, MI_S, MI_V)
+from horde.modalities.heading import HEADED_PLACE, headed_place_streams
 from horde.modalities.object_vector import OBJECT_VECTOR, ov_readout, ov_streams
 from horde.modalities.place import PLACE, place_readout, place_streams
 from horde.modalities.velocity import VELOCITY_MAX, check_velocity_max
@@ -46,8 +49,8 @@ __all__ = ["MI_KIND", "MI_N", "MI_V", "MI_K", "MI_S", "MI_QOFF", "MI_FLUSH", "MF
            "MF_AUX", "KERNEL_MODULES", "Board", "MapArrays", "observe_streams", "observe_eois"]
 
 KERNEL_MODULES = ("horde.cells", "horde.modalities.base", "horde.modalities.velocity",
-                  "horde.modalities.place", "horde.modalities.object_vector", "horde.fpmode",
-                  "horde.maps")
+                  "horde.modalities.place", "horde.modalities.object_vector",
+                  "horde.modalities.heading", "horde.fpmode", "horde.maps")
 """The files whose compiled code the dispatchers inline: the cache key of every kernel
 that calls them (``horde._jit``). A new modality adds its module here."""
 
@@ -116,7 +119,7 @@ class MapArrays:
         self.qoff = np.zeros(m + 1, dtype=np.int64)
         for i, s in enumerate(self.specs):
             self.qoff[i + 1] = self.qoff[i] + s.table_floats
-            self.mi[i] = (s.modality.kind, s.n, s.v, s.num_learners, s.num_states, self.qoff[i],
+            self.mi[i] = (s.modality.kernel_kind(s), s.n, s.v, s.num_learners, s.num_states, self.qoff[i],
                           int(s.modality.flush_subnormals))
             self.mf[i] = s.modality.kernel_params(s, board)
         self.num_eois = int(num_eois)
@@ -167,6 +170,8 @@ def _build(salt):
             return place_streams(mi, mf, m, body, st, kt)
         if kind == OBJECT_VECTOR:
             return ov_streams(mi, mf, m, body, eois, st, kt)
+        if kind == HEADED_PLACE:
+            return headed_place_streams(mi, mf, m, body, st, kt)
         return 0
 
     @njit(cache=True, inline="always")
@@ -193,6 +198,8 @@ def _build(salt):
                 place_readout(mi, mf, m, eois, st, es, ek)
             elif kind == OBJECT_VECTOR:
                 ov_readout(mi, mf, m, eois, st, es, ek)
+            elif kind == HEADED_PLACE:  # the body's state (with its heading), the EoI's cell
+                place_readout(mi, mf, m, eois, st, es, ek)
 
     return observe_streams, observe_eois
 

@@ -28,7 +28,7 @@ from horde.modalities import as_specs, parse_map, parse_maps
 
 LearnerName = Union[int, np.integer, str]
 
-_LABEL_RE = re.compile(r"^\s*([A-Za-z]+\d+(?:v\d+)?)\s*\[\s*(-?\d+)\s*,\s*(-?\d+)\s*\]\s*$")
+_LABEL_RE = re.compile(r"^\s*([A-Za-z]+\d+(?:v\d+)?(?:h\d+)?)\s*\[\s*(-?\d+)\s*,\s*(-?\d+)\s*\]\s*$")
 _INDEX_RE = re.compile(r"^\s*learner_(\d+)\s*$")
 
 

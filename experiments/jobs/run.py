@@ -34,6 +34,7 @@ from horde.agents import AgentConfig, BrownianAgent, make_agent
 from horde.arbiter import LEARNED, ORACLE, act, learn_priorities, random_action
 from horde.learners import learn_from_body
 from horde.maps import KERNEL_MODULES, Board, MapArrays
+from horde.modalities.heading import refuse_headings
 
 
 @dataclass
@@ -189,6 +190,8 @@ def run(game_params: GameParams, agent_config: AgentConfig, steps: int, seed: in
     creeps = np.zeros((game_params.num_creeps, 7), dtype=np.float64)
     deal_board(kp, player, creeps, game_rng)
 
+    if not agent_config.is_brownian:
+        refuse_headings(agent_config.maps, "WaterWorld's player")
     agent = make_agent(agent_config, game_params, int(seed))
     eois = np.zeros((game_params.num_creeps, 3), dtype=np.float64)
     eois_t = np.zeros((game_params.num_creeps, 3), dtype=np.float64)  # x, y, caught

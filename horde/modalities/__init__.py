@@ -1,9 +1,11 @@
 """The NRES modalities, one file each, and the registry the package fills.
 
 ``base`` says what a map is (``Modality``, ``MapSpec``, names, the registry) and imports
-no modality; ``place`` (``N<n>``), ``object_vector`` (``O<m>``) and the velocity suffix
-``velocity`` (``v<V>``) are the built-in members, registered here when the package is
-first imported, so every name check sees them. A new modality is a new file here plus
+no modality; ``place`` (``N<n>``), ``object_vector`` (``O<m>``), the velocity suffix
+``velocity`` (``v<V>``) and the heading suffix ``heading`` (``h<H>``, place cells on a body
+with a heading) are the built-in members, registered here when the package is first
+imported, so every name check sees them (the suffixes are not modalities: any map of a
+modality that takes them can carry them). A new modality is a new file here plus
 its line below, its kernels' branch in ``horde.maps`` and its tests.
 """
 from __future__ import annotations

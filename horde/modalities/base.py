@@ -32,7 +32,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, replace
 
-_MAP_RE = re.compile(r"^([A-Za-z]+)(\d*)(?:(v)(\d*))?$")
+_MAP_RE = re.compile(r"^([A-Za-z]+)(\d*)(?:(v)(\d*))?(?:(h)(\d*))?$")
 
 # Columns of the compiled map arrays (``horde.maps`` documents them). Every modality's
 # kernels read them by these names; numba inlines them as constants, so this file is part
@@ -56,6 +56,8 @@ class Modality:
     example: str = ""
     reads_eois: bool = False
     """Whether its streams read the EoIs after the step (the game tracks them: ``envs.waterworld.core.decide``)."""
+    takes_heading: bool = False
+    """Whether its maps take the heading suffix ``h<H>`` (``horde.modalities.heading``)."""
     flush_subnormals: bool = False
     """Whether the learners of an agent with a map of this kind update with subnormal floats
     flushed to zero (``horde.fpmode``: for speed; results then differ in values below 1e-38)."""
@@ -96,6 +98,10 @@ class Modality:
         """``keep`` as the map stores it: 0 for modalities that keep every learner."""
         return 0
 
+    def kernel_kind(self, spec) -> int:
+        """The kind code the compiled kernels dispatch on for map ``spec`` (its ``kind``)."""
+        return self.kind
+
     def receptive_field(self, n: int, board) -> float:
         """The board's area over the area of one of the map's cells: its ``area`` scale in
         the arbiter (``horde.arbiter.map_scales``; the paper's "inversely proportional to the
@@ -110,8 +116,9 @@ _REGISTRY: dict[str, Modality] = {}
 
 def register(modality: Modality) -> Modality:
     """Add a modality to the registry (by its prefix); returns it (usable as a decorator on instances)."""
-    if not modality.prefix or not modality.prefix.isalpha() or modality.prefix == "v":
-        raise ValueError(f"modality prefix must be letters other than 'v', got {modality.prefix!r}")
+    if not modality.prefix or not modality.prefix.isalpha() or modality.prefix in ("v", "h"):
+        raise ValueError(f"modality prefix must be letters other than 'v' and 'h' (the suffixes), "
+                         f"got {modality.prefix!r}")
     old = _REGISTRY.get(modality.prefix)
     if old is not None and type(old) is not type(modality):
         raise ValueError(f"modality prefix {modality.prefix!r} is taken by {type(old).__name__}")
@@ -128,8 +135,9 @@ def modalities() -> dict[str, Modality]:
 def _grammar() -> str:
     mods = modalities()
     kinds = ", ".join(f"'{p}<n>' ({m.title}, e.g. '{m.example}')" for p, m in sorted(mods.items()))
-    return (f"a map is {kinds}, optionally with a velocity suffix 'v<V>' (V >= 1, e.g. 'N7v3'); "
-            "maps are joined by '+', each at most once (e.g. 'N3+N7v3+N23')")
+    return (f"a map is {kinds}, optionally with a velocity suffix 'v<V>' (V >= 1, e.g. 'N7v3') "
+            "and, for place cells on a body with a heading, a heading suffix 'h<H>' (e.g. "
+            "'N16h4'); maps are joined by '+', each at most once (e.g. 'N3+N7v3+N23')")
 
 
 @dataclass(frozen=True)
@@ -143,6 +151,8 @@ class MapSpec:
     the one the arbiter reads; ``(m - 1) / 2`` or more: all m²); it is stored clipped to
     ``(m - 1) / 2``, and as 0 for maps that keep every learner (place cells). It is not
     part of the name: ``AgentConfig.object_vector_keep`` sets it for an agent's maps.
+    ``h`` is the number of heading cells (``horde.modalities.heading``; 1: none, the default;
+    ``h_given`` as ``v_given``): states are then multiplied by H.
     """
 
     prefix: str
@@ -150,12 +160,14 @@ class MapSpec:
     v: int = 1
     v_given: bool = False
     keep: int = 0
+    h: int = 1
+    h_given: bool = False
 
     def __post_init__(self):
         mod = modalities().get(self.prefix)
         if mod is None:
             raise ValueError(f"unknown modality {self.prefix!r}: {_grammar()}")
-        for field, value in (("n", self.n), ("v", self.v)):
+        for field, value in (("n", self.n), ("v", self.v), ("h", self.h)):
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"MapSpec.{field} must be an int, got {value!r}")
         mod.check_resolution(self.n, self.name)
@@ -163,6 +175,13 @@ class MapSpec:
             raise ValueError(f"bad map name {self.name!r}: velocity cells per axis must be >= 1")
         if self.v > 1 and not self.v_given:
             object.__setattr__(self, "v_given", True)
+        if self.h < 1:
+            raise ValueError(f"bad map name {self.name!r}: heading cells must be >= 1")
+        if self.h > 1 and not self.h_given:
+            object.__setattr__(self, "h_given", True)
+        if self.h_given and not mod.takes_heading:
+            raise ValueError(f"bad map name {self.name!r}: the heading suffix 'h<H>' is built "
+                             f"for place cells only (e.g. 'N16h4'), not {mod.title}")
         if isinstance(self.keep, bool) or not isinstance(self.keep, int) or self.keep < 0:
             raise ValueError(f"MapSpec.keep must be an int >= 0 (cells around the centre whose "
                              f"learners an object-vector map keeps), got {self.keep!r}")
@@ -174,12 +193,13 @@ class MapSpec:
 
     @property
     def name(self) -> str:
-        return f"{self.prefix}{self.n}" + (f"v{self.v}" if self.v_given else "")
+        return (f"{self.prefix}{self.n}" + (f"v{self.v}" if self.v_given else "")
+                + (f"h{self.h}" if self.h_given else ""))
 
     @property
-    def key(self) -> tuple[str, int, int]:
-        """What makes two maps the same map (``N7`` and ``N7v1`` are)."""
-        return self.prefix, self.n, self.v
+    def key(self) -> tuple:
+        """What makes two maps the same map (``N7``, ``N7v1`` and ``N7h1`` are)."""
+        return (self.prefix, self.n, self.v) if self.h == 1 else (self.prefix, self.n, self.v, self.h)
 
     @property
     def num_targets(self) -> int:
@@ -187,7 +207,7 @@ class MapSpec:
 
     @property
     def num_states(self) -> int:
-        return self.modality.num_base_states(self.n) * self.v * self.v
+        return self.modality.num_base_states(self.n) * self.v * self.v * self.h
 
     @property
     def learners(self) -> tuple[int, ...]:
@@ -239,7 +259,7 @@ def parse_map(name: str) -> MapSpec:
     m = _MAP_RE.match(text)
     if m is None:
         raise ValueError(f"bad map name {name!r}: {_grammar()}")
-    prefix, digits, vmark, vdigits = m.groups()
+    prefix, digits, vmark, vdigits, hmark, hdigits = m.groups()
     if prefix not in modalities():
         raise ValueError(f"bad map name {name!r}: unknown modality {prefix!r}; {_grammar()}")
     if not digits:
@@ -248,12 +268,19 @@ def parse_map(name: str) -> MapSpec:
     if vmark and not vdigits:
         raise ValueError(f"bad map name {name!r}: the velocity suffix 'v' needs a number of "
                          "cells per axis V >= 1, e.g. 'N7v3'")
+    if hmark and not hdigits:
+        raise ValueError(f"bad map name {name!r}: the heading suffix 'h' needs a number of "
+                         "heading cells H >= 1, e.g. 'N16h4'")
     n = int(digits)
     v = int(vdigits) if vmark else 1
     if vmark and v < 1:
         raise ValueError(f"bad map name {name!r}: velocity cells per axis must be >= 1 "
                          "(v1 is the map without velocity)")
-    return MapSpec(prefix, n, v, v_given=bool(vmark))
+    h = int(hdigits) if hmark else 1
+    if hmark and h < 1:
+        raise ValueError(f"bad map name {name!r}: heading cells must be >= 1 "
+                         "(h1 is the map without heading)")
+    return MapSpec(prefix, n, v, v_given=bool(vmark), h=h, h_given=bool(hmark))
 
 
 def parse_maps(name: str) -> tuple[MapSpec, ...]:

@@ -25,10 +25,18 @@ class PlaceModality(Modality):
     kind = PLACE
     title = "place cells"
     example = "N7"
+    takes_heading = True
 
     def kernel_params(self, spec, board) -> tuple[float, float, float, float]:
-        """(ex, ey, vmax, unused) for map ``spec``: the player's square and velocity_max."""
-        return board.ex, board.ey, board.velocity_max, 0.0
+        """(ex, ey, vmax, H) for map ``spec``: the player's square, velocity_max and its
+        heading cells (0.0 without the suffix, ``horde.modalities.heading``)."""
+        return board.ex, board.ey, board.velocity_max, float(spec.h) if spec.h > 1 else 0.0
+
+    def kernel_kind(self, spec) -> int:
+        """The kind its kernels dispatch on: ``HEADED_PLACE`` with a heading suffix."""
+        from horde.modalities.heading import HEADED_PLACE
+
+        return HEADED_PLACE if spec.h > 1 else self.kind
 
 
 
