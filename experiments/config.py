@@ -226,6 +226,49 @@ PRESET_GRIDS: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {
 }
 
 
+
+@dataclass(frozen=True)
+class NavConfig:
+    """An experiment on an episodic navigation env through its adapter (experiments.jobs.nav_run).
+
+    Each (agent, run) plays ``steps`` environment steps, learning from every one, and then
+    (``eval_episodes`` > 0) a greedy evaluation with learning off; every episode is recorded
+    (experiments.episodes). Agents: hordes named as on WaterWorld (``N5h4``; their other
+    parameters at AgentConfig's defaults) or ``random`` (uniform over the adapter's actions).
+    """
+
+    name: str
+    """The experiment's name (the default results directory is results/<name>)."""
+    env: str
+    """A Gymnasium id (MiniGrid ids: the minigrid package registers them on import)."""
+    agents: tuple[str, ...]
+    """Agents to run."""
+    adapter: str = "envs.minigrid:MiniGridAdapter"
+    """The env's adapter, as ``package.module:Class``."""
+    runs: int = 20
+    """Runs per agent."""
+    steps: int = 100_000
+    """Environment steps per run (the training budget)."""
+    seed: int = 0
+    """Experiment seed: run i of agent A plays with run_seed(seed, A, i)."""
+    eval_episodes: int = 20
+    """Greedy evaluation episodes after training (on an env reset with the run seed + 1000)."""
+
+    def run_config(self, agent: str) -> "NavConfig":
+        """What one task needs to run ``agent`` (this config: it is small and picklable)."""
+        return self
+
+
+NAV_PRESETS: dict[str, NavConfig] = {
+    # MiniGrid (docs/environments.md): RL Zoo's benchmark env and budget (100k steps), and the
+    # 16 x 16 room; the horde's maps have one place cell per grid square and four headings.
+    "minigrid-empty5": NavConfig(name="minigrid-empty5", env="MiniGrid-Empty-Random-5x5-v0",
+                                 agents=("N5h4", "random"), steps=100_000),
+    "minigrid-empty16": NavConfig(name="minigrid-empty16", env="MiniGrid-Empty-16x16-v0",
+                                  agents=("N16h4", "random"), steps=1_000_000),
+}
+
+
 # --------------------------------------------------------------------------- docs
 def field_docs(cls: type) -> dict[str, str]:
     """The attribute docstrings of a dataclass and its dataclass bases, read from their source."""

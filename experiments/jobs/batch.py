@@ -41,8 +41,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from experiments import store
-from experiments.config import (ORACLE, PRESETS, SB3_AGENTS, ExperimentConfig, RunConfig, agent_kind,
-                                build_config, describe_fields, table_bytes, validate)
+from experiments.config import (NAV_PRESETS, ORACLE, PRESETS, SB3_AGENTS, ExperimentConfig, RunConfig,
+                                agent_kind, build_config, describe_fields, table_bytes, validate)
 from experiments.seeds import run_seed
 
 # Memory a worker needs besides the learner tables: interpreter, numpy, numba,
@@ -308,7 +308,7 @@ class Job:
 
 def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
              address: str | None = None, checkpoint: bool = False, progress: bool = True,
-             desc: str = "", file=None) -> None:
+             desc: str = "", file=None, execute=None, complete=None) -> None:
     """Run ``jobs`` through Ray, first first, at most ``workers`` in flight; fill ``outcome``.
 
     The one driver loop of ``horde run`` and ``horde sweep``: memory check against the
@@ -318,16 +318,23 @@ def dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None = None,
     stops) a local Ray instance unless ``address`` is given. Ctrl-C raises KeyboardInterrupt
     saying how many whole runs are on disk and that the same command resumes (counted after the
     local instance is down, so no writer is left).
+
+    execute: the function each task runs, ``execute(runs, out_dir, checkpoint)`` with runs a
+    list of (run config, run index, seed) (default :func:`execute_runs`, WaterWorld's run
+    files); complete: ``complete(out, agent, run, steps, checkpoint, seed=...)``, whether a
+    failed task's run is on disk all the same (default ``store.run_complete``). Other jobs
+    (``experiments.jobs.nav_run``: episodic runs) pass their own pair.
     """
     try:
         _dispatch(jobs, outcome, workers=workers, address=address, checkpoint=checkpoint,
-                  progress=progress, desc=desc, file=file)
+                  progress=progress, desc=desc, file=file, execute=execute or execute_runs,
+                  complete=complete or store.run_complete)
     except KeyboardInterrupt:
         raise KeyboardInterrupt(interrupted_message(outcome.out)) from None
 
 
 def _dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None, address: str | None,
-              checkpoint: bool, progress: bool, desc: str, file) -> None:
+              checkpoint: bool, progress: bool, desc: str, file, execute, complete) -> None:
     from tqdm import tqdm
 
     if not jobs:
@@ -341,7 +348,7 @@ def _dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None, address
                 f"a run of {biggest.agent} needs {biggest.memory / 2**30:.2f} GiB but the largest Ray "
                 f"node offers {node_mem / 2**30:.2f} GiB of task memory")
         window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        remote = ray.remote(execute_runs)
+        remote = ray.remote(execute)
         in_flight: dict[Any, Job] = {}
         pending = list(reversed(jobs))  # pop() from the end = the first job first
         bar = tqdm(total=sum(len(j.task.runs) for j in jobs), unit="run", desc=desc,
@@ -369,11 +376,11 @@ def _dispatch(jobs: list[Job], outcome: Outcome, *, workers: int | None, address
                     except Exception as exc:  # noqa: BLE001 - every failure is reported by name
                         for i in t.runs:
                             try:
-                                complete = store.run_complete(j.out, t.agent, i, j.cfg.steps, checkpoint,
-                                                              seed=run_seed(j.cfg.seed, t.agent, i))
+                                kept = complete(j.out, t.agent, i, j.cfg.steps, checkpoint,
+                                                seed=run_seed(j.cfg.seed, t.agent, i))
                             except ValueError:
-                                complete = False
-                            if complete:
+                                kept = False
+                            if kept:
                                 outcome.done += 1
                             else:
                                 outcome.failed[f"{j.prefix}{t.agent}/run_{i}"] = _short_error(exc)
@@ -563,6 +570,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         from experiments.jobs import moving_rewards
 
         return moving_rewards.cmd_run(args)
+    if args.experiment in NAV_PRESETS:  # an episodic navigation env (MiniGrid)
+        from experiments.jobs import nav_run
+
+        return nav_run.cmd_run(args)
     cfg = config_from_args(args.experiment, args)
     out = Path(args.out or Path("results") / cfg.name)
     outcome = run_experiment(cfg, out, workers=args.workers, address=args.address,
@@ -576,8 +587,9 @@ def register(subparsers) -> None:
         description="Run the paper's experiment EXPERIMENT: every agent x every run, one Ray task per\n"
                     "run (short runs grouped), results written to OUT as they finish.",
         epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("experiment", choices=list(PRESETS), metavar="EXPERIMENT",
-                   help=f"preset: {', '.join(f'{k} ({len(v.agents)} agents)' for k, v in PRESETS.items())}")
+    p.add_argument("experiment", choices=[*PRESETS, *NAV_PRESETS], metavar="EXPERIMENT",
+                   help=f"preset: {', '.join(f'{k} ({len(v.agents)} agents)' for k, v in PRESETS.items())}; "
+                        f"on navigation envs: {', '.join(f'{k} ({v.env})' for k, v in NAV_PRESETS.items())}")
     p.add_argument("--runs", type=int, metavar="K", help="runs per agent (default 100)")
     p.add_argument("--steps", type=int, metavar="T", help="time steps per run (default 150000)")
     p.add_argument("--agents", metavar="A,B", help="comma-separated agents instead of the preset's")

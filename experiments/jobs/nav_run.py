@@ -12,13 +12,24 @@ of an episode included (its s' is the state the env ended in, read before the re
 transition crosses a reset. At the end the trained agent is evaluated (optional): its
 greedy policy (epsilon 0, ties broken at random) with learning off, for ``eval_episodes``
 episodes of a second env reset with ``seed + EVAL_SEED_OFFSET``.
+
+The job (``horde run minigrid-empty5``, ``minigrid-empty16``: ``experiments.config.NAV_PRESETS``)
+maps :func:`execute_runs` over the (agent, run) pairs not on disk through
+``experiments.jobs.batch.dispatch`` (Ray, resumable, failures named): one episodic file per run,
+``OUT/<agent>/run_<i>.npz`` (experiments.episodes), and ``OUT/nav.json`` saying what ran.
 """
 from __future__ import annotations
 
 import importlib
+import json
 import time
+from pathlib import Path
+from typing import Any
 
-from experiments.episodes import EpisodeLog, EpisodicResult
+import numpy as np
+
+from experiments import store
+from experiments.episodes import EpisodeLog, EpisodicResult, episodes_complete, write_episodes
 
 EVAL_SEED_OFFSET = 1000
 
@@ -40,7 +51,10 @@ def make_env(env_id: str):
     import gymnasium as gym
 
     if env_id.startswith("MiniGrid-"):
-        import minigrid  # noqa: F401
+        try:
+            import minigrid  # noqa: F401
+        except ImportError:
+            raise ValueError(f"env {env_id!r} needs the minigrid package: pip install -e '.[nav]'") from None
     try:
         return gym.make(env_id)
     except gym.error.Error as exc:
@@ -79,23 +93,197 @@ def play(env, adapter, agent, steps: int | None, episodes: int | None, seed: int
     return log, length
 
 
-def run(env_id: str, adapter_path: str, agent_config, steps: int, seed: int,
-        eval_episodes: int = 0, keep_agent: bool = False) -> EpisodicResult:
-    """One run of ``agent_config`` (a horde, or ``random``) on ``env_id`` for ``steps`` env steps."""
-    from horde.agents import make_agent
+class RandomPolicy:
+    """The baseline that learns nothing: a uniform action of the adapter's, drawn from
+    ``horde.agents.agent_generator(seed)``."""
 
+    name = "random"
+
+    def __init__(self, adapter, seed=None):
+        from horde.agents import agent_generator
+
+        self.num_actions = len(tuple(adapter.actions))
+        self.rng = agent_generator(seed)
+
+    def begin(self, o) -> None:
+        pass
+
+    def act(self, o) -> int:
+        return int(self.rng.random() * self.num_actions)
+
+    def learn(self, o, action) -> bool:
+        return False
+
+    def greedy(self) -> "RandomPolicy":
+        return self
+
+
+def make_policy(agent: str, adapter, seed: int):
+    """The agent named ``agent`` on ``adapter``: ``random``, or a horde (``horde.navigation``)."""
+    if agent == "random":
+        return RandomPolicy(adapter, seed)
+    from horde.navigation import make_navigator
+
+    return make_navigator(agent, adapter, seed)
+
+
+def run(env_id: str, adapter_path: str, agent: str, steps: int, seed: int,
+        eval_episodes: int = 0, keep_agent: bool = False) -> EpisodicResult:
+    """One run of ``agent`` (a horde's name, or ``random``) on ``env_id`` for ``steps`` env steps."""
     env = make_env(env_id)
     adapter = load_adapter(adapter_path)(env)
-    agent = make_agent(agent_config, adapter, seed)
+    policy = make_policy(agent, adapter, int(seed))
     c0, t0 = time.process_time(), time.perf_counter()
-    log, tail = play(env, adapter, agent, steps, None, int(seed))
+    log, tail = play(env, adapter, policy, int(steps), None, int(seed))
     seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     evaluation = EpisodeLog()
     if eval_episodes:
         eval_env = make_env(env_id)
-        greedy = agent.greedy() if hasattr(agent, "greedy") else agent
-        evaluation, _ = play(eval_env, load_adapter(adapter_path)(eval_env), greedy, None,
-                             eval_episodes, int(seed) + EVAL_SEED_OFFSET, learn=False)
+        evaluation, _ = play(eval_env, load_adapter(adapter_path)(eval_env), policy.greedy(), None,
+                             int(eval_episodes), int(seed) + EVAL_SEED_OFFSET, learn=False)
     return EpisodicResult(steps=int(steps), episodes=log, tail=tail, seconds=seconds,
                           cpu_seconds=cpu, evaluation=evaluation,
-                          agent=agent if keep_agent else None)
+                          agent=policy if keep_agent else None)
+
+
+# --------------------------------------------------------------------------- the job
+def execute_runs(jobs, out_dir: str | Path, checkpoint: bool = False) -> list[dict[str, Any]]:
+    """Ray's task: each (NavConfig, run index, seed) not complete on disk is run and written."""
+    if checkpoint:
+        raise ValueError("--checkpoint is not built for navigation runs")
+    return [_execute(task, i, seed, out_dir) for task, i, seed in jobs]
+
+
+def _execute(task, i: int, seed: int, out_dir) -> dict[str, Any]:
+    cfg, agent = task  # (NavConfig, agent): what _Cfg.run_config gives batch.dispatch
+    if not episodes_complete(out_dir, agent, i, cfg.steps):
+        result = run(cfg.env, cfg.adapter, agent, cfg.steps, seed, cfg.eval_episodes)
+        write_episodes(out_dir, agent, i, result, seed)
+    return {"agent": agent, "run": i}
+
+
+def complete(out, agent: str, run: int, steps: int, checkpoint: bool = False, seed=None) -> bool:
+    """Whether the episodic run is on disk (batch.dispatch's check after a failed task)."""
+    return episodes_complete(out, agent, run, steps)
+
+
+class _Cfg:
+    """What batch.dispatch reads of a job's config: run_config(agent), seed, steps."""
+
+    def __init__(self, cfg):
+        self.cfg, self.seed, self.steps = cfg, cfg.seed, cfg.steps
+
+    def run_config(self, agent):
+        return (self.cfg, agent)
+
+
+def check(cfg) -> None:
+    """One-line ValueErrors for a NavConfig that cannot run (before Ray starts)."""
+    for name, v, lo in (("runs", cfg.runs, 1), ("steps", cfg.steps, 1), ("seed", cfg.seed, 0),
+                        ("eval_episodes", cfg.eval_episodes, 0)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ValueError(f"{name}={v!r}: must be an int >= {lo}")
+    if not cfg.agents:
+        raise ValueError("no agents: give e.g. --agents N5h4,random")
+    env = make_env(cfg.env)
+    adapter = load_adapter(cfg.adapter)(env)
+    for a in cfg.agents:
+        make_policy(a, adapter, 0)  # refuses a bad name or a map the body cannot feed
+
+
+def run_experiment(cfg, out, *, workers=None, address=None, progress=True, file=None):
+    """Every missing (agent, run) of ``cfg`` into ``out`` through batch.dispatch; the Outcome."""
+    import sys
+
+    from experiments.jobs import batch
+
+    file = file or sys.stderr
+    t0 = time.perf_counter()
+    check(cfg)
+    out = store.check_out_dir(out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = out / "nav.json"
+    new = {"name": cfg.name, "env": cfg.env, "adapter": cfg.adapter, "steps": cfg.steps,
+           "seed": cfg.seed, "eval_episodes": cfg.eval_episodes}
+    if meta.is_file():
+        old = store.read_json(meta, f"{meta}: missing")
+        diffs = [f"{k}: {old.get(k)!r} -> {v!r}" for k, v in new.items() if k != "name" and old.get(k) != v]
+        if diffs:
+            raise ValueError(f"{out} holds navigation runs of another configuration "
+                             f"({'; '.join(diffs)}): use another --out")
+        agents = list(old.get("agents", [])) + [a for a in cfg.agents if a not in old.get("agents", [])]
+        runs = max(int(old.get("runs", 0)), cfg.runs)
+    else:
+        agents, runs = list(cfg.agents), cfg.runs
+    with store.atomic_path(meta, suffix=".json") as tmp:
+        tmp.write_text(json.dumps(dict(new, agents=agents, runs=runs, kind="episodic",
+                                       code_version=store.code_version()), indent=2) + "\n")
+    tasks, skipped = [], 0
+    for agent in cfg.agents:
+        for i in range(cfg.runs):
+            if episodes_complete(out, agent, i, cfg.steps):
+                skipped += 1
+            else:
+                tasks.append(batch.Task(agent, (i,), batch.WORKER_OVERHEAD_BYTES, float(cfg.steps)))
+    outcome = batch.Outcome(out=out, skipped=skipped)
+    wrapped = _Cfg(cfg)
+    batch.dispatch([batch.Job(wrapped, out, t) for t in tasks], outcome, workers=workers,
+                   address=address, progress=progress, desc=cfg.name, file=file,
+                   execute=execute_runs, complete=complete)
+    outcome.seconds = time.perf_counter() - t0
+    return outcome
+
+
+def summary(out, cfg) -> list[str]:
+    """Per agent: runs, success rate of the last 10% of each run's training episodes and of its
+    greedy evaluation, each a mean over runs with a 95% t-interval."""
+    from experiments.analysis.stats import mean_ci
+    from experiments.episodes import load_episodes
+
+    lines = []
+    for agent in cfg.agents:
+        train, ev = [], []
+        for i in range(cfg.runs):
+            path = store.run_path(out, agent, i)
+            if not path.is_file():
+                continue
+            d = load_episodes(path)
+            s = np.asarray(d["episode_success"], dtype=np.float64)
+            if s.size:
+                train.append(s[-max(1, s.size // 10):].mean())
+            if np.asarray(d["eval_success"]).size:
+                ev.append(np.asarray(d["eval_success"], dtype=np.float64).mean())
+        parts = [f"{agent}: {len(train)} runs"]
+        for label, xs in (("success, last 10% of training episodes", train),
+                          ("greedy evaluation success", ev)):
+            if xs:
+                m, lo, hi = mean_ci(np.asarray(xs))
+                parts.append(f"{label} {m:.3f} [{lo:.3f}, {hi:.3f}]")
+        lines.append("; ".join(parts))
+    return lines
+
+
+def cmd_run(args) -> int:
+    """``horde run minigrid-empty5`` (or another NAV_PRESETS entry)."""
+    from dataclasses import replace
+
+    from experiments.config import NAV_PRESETS
+    from experiments.jobs import batch
+
+    if getattr(args, "set_items", None) or getattr(args, "config", None):
+        raise ValueError(f"{args.experiment}: --set and --config are not built for navigation "
+                         "presets (their agents run at AgentConfig's defaults)")
+    if getattr(args, "checkpoint", False):
+        raise ValueError(f"{args.experiment}: --checkpoint is not built for navigation presets")
+    cfg = NAV_PRESETS[args.experiment]
+    over = {k: v for k, v in (("runs", args.runs), ("steps", args.steps), ("seed", args.seed)) if v is not None}
+    if args.agents is not None:
+        over["agents"] = tuple(a.strip() for a in args.agents.split(",") if a.strip())
+    cfg = replace(cfg, **over)
+    out = Path(args.out or Path("results") / cfg.name)
+    outcome = run_experiment(cfg, out, workers=args.workers, address=args.address,
+                             progress=not args.no_progress)
+    print(f"{cfg.name}: {outcome.done} runs done, {outcome.skipped} already on disk, "
+          f"{len(outcome.failed)} failed, {outcome.seconds:.1f} s -> {outcome.out}")
+    print("\n".join(summary(outcome.out, cfg)))
+    return batch.failures_exit(outcome)
