@@ -14,7 +14,13 @@ superposition over a < A, ties and epsilon-exploration uniform over the A), so t
 columns are never updated and stay 0. Every value is >= 0 (cumulants 0 or 1, values start
 at 0 and each update is a convex combination of non-negative numbers), so a column of
 zeros never changes a learner's max over actions: the learning is exactly that of a table
-with A actions. Priorities are static: EoI i weighs ``kind_weights[kind_i]``.
+with A actions. Priorities are static: EoI i weighs ``kind_weights[kind_i]``. The maps'
+velocity grid is the agent's own (``AgentConfig.velocity_max``); an adapter whose body has
+no velocity (``velocity_max = None``) refuses maps with the suffix ``v<V>``.
+
+On WaterWorld (``envs.waterworld.adapter``) a navigator plays exactly as the Gymnasium door
+of :class:`horde.agents.NeoRLAgent` and the fast loop (the same draws in the same order:
+a test holds the three equal).
 """
 from __future__ import annotations
 
@@ -130,11 +136,10 @@ def make_navigator(config, adapter, seed=None) -> Navigator:
         raise ValueError(f"{config.name}: {name}'s body has no heading; drop the suffix 'h<H>'")
     ex = float(tuple(adapter.extent)[0])
     r = float(tuple(adapter.displacement)[0]) - ex
-    velocity_max = config.velocity_max if adapter.velocity_max is None else adapter.velocity_max
     agent = NeoRLAgent(config.maps, alpha=config.alpha, gamma=config.gamma,
                        terminate=config.terminate, scale=config.scale, epsilon=config.epsilon,
                        extent=tuple(float(v) for v in adapter.extent), seed=seed,
-                       eoi_weights=(1.0, -1.0), velocity_max=velocity_max,
+                       eoi_weights=(1.0, -1.0), velocity_max=config.velocity_max,
                        num_eois=int(adapter.num_eois), learn_on=config.learn_on,
                        radius=r if r >= 0 else None,
                        object_vector_weight=config.object_vector_weight,

@@ -38,3 +38,30 @@ def test_a_navigator_refuses_what_the_body_cannot_feed():
         make_navigator(AgentConfig("N5h4", priorities="learned"), MiniGridAdapter(env))
     with pytest.raises(ValueError, match="no heading"):
         make_navigator("N7h4", WaterWorldAdapter(WaterWorldEnv()))
+
+
+@pytest.mark.parametrize("name", ["N3+N7+N23", "N7v3", "N7v3+O11v5"])
+def test_on_waterworld_the_neutral_door_plays_the_fast_loop_bit_for_bit(name):
+    from envs.waterworld.params import GameParams
+    from experiments.jobs.run import run
+    from horde.agents import AgentConfig
+    from horde.observation import Observation
+
+    steps, seed = 4000, 11
+    fast = run(GameParams(), AgentConfig(name), steps, seed, keep_agent=True)
+    env = WaterWorldEnv()
+    ad = WaterWorldAdapter(env)
+    nav = make_navigator(name, ad, seed)
+    o = Observation(ad.num_eois)
+    obs, info = env.reset(seed=seed)
+    ad.begin(obs, info, o)
+    rewards = np.zeros(steps, dtype=np.int8)
+    for t in range(steps):
+        a = nav.act(o)
+        obs, r, terminated, truncated, info = env.step(ad.actions[a])
+        ad.after(obs, r, terminated, truncated, info, o)
+        nav.learn(o, a)
+        ad.observe(obs, o)
+        rewards[t] = r
+    assert fast.reward.any() and np.array_equal(fast.reward, rewards)
+    assert np.array_equal(fast.agent.q, nav.agent.q) and fast.agent.steps == nav.agent.steps
