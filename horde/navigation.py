@@ -130,6 +130,9 @@ def make_navigator(config, adapter, seed=None) -> Navigator:
     if config.priorities != "static":
         raise ValueError(f"priorities={config.priorities!r}: a navigator weighs each EoI by its "
                          f"kind's static weight (kind_weights); use priorities='static'")
+    if config.bad_scale != 1.0:
+        raise ValueError(f"bad_scale={config.bad_scale!r}: a navigator weighs each kind by the "
+                         f"adapter's kind_weights; leave bad_scale at 1")
     if adapter.velocity_max is None and any(sp.v > 1 for sp in config.maps):
         raise ValueError(f"{config.name}: {name}'s body has no velocity; drop the suffix 'v<V>'")
     if not adapter.headings and any(sp.h > 1 for sp in config.maps):
