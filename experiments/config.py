@@ -269,6 +269,9 @@ NAV_PRESETS: dict[str, NavConfig] = {
                                  agents=("N5h4", "random"), steps=100_000),
     "minigrid-empty16": NavConfig(name="minigrid-empty16", env="MiniGrid-Empty-16x16-v0",
                                   agents=("N16h4", "random"), steps=1_000_000),
+    # 19 x 19, four rooms whose wall gaps, start and goal are drawn anew every episode.
+    "minigrid-fourrooms": NavConfig(name="minigrid-fourrooms", env="MiniGrid-FourRooms-v0",
+                                    agents=("N19h4", "random"), steps=1_000_000),
 }
 
 

@@ -506,6 +506,12 @@ oracle.* (--set oracle.horizon=40); it ignores the agents' fields (alpha, gamma,
 mono.*, dqn.*, ppo.*) beside other agents, and refuses them when it runs alone;
 oracle.* without the oracle among the agents is refused.
 
+Navigation envs (docs/environments.md; pip install -e ".[nav]"): minigrid-empty5,
+minigrid-empty16 and minigrid-fourrooms run a horde on MiniGrid through its adapter
+beside the random policy; each run file holds its episodes (end, return, length,
+success) and a greedy evaluation; OUT/nav.json says what ran. --set, --config and
+--checkpoint are refused for them.
+
 Ray: with no --address a fresh local instance is started (never one found via
 RAY_ADDRESS). On a cluster (from the repository's root: pip install -e ".[cluster]"):
   ray job submit --address http://HEAD:8265 --working-dir . -- \\

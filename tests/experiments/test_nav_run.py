@@ -40,3 +40,15 @@ def test_nav_preset_refuses_what_it_cannot_run(tmp_path, capsys):
     assert "no velocity" in capsys.readouterr().err
     assert main(base + ["--set", "alpha=0.2"]) == 2
     assert "--set" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("preset", ["minigrid-empty5", "minigrid-empty16", "minigrid-fourrooms"])
+def test_every_nav_preset_plays(preset):
+    from experiments.config import NAV_PRESETS
+    from experiments.jobs.nav_run import check
+
+    cfg = NAV_PRESETS[preset]
+    check(cfg)
+    for agent in cfg.agents:
+        r = run(cfg.env, cfg.adapter, agent, 300, 1, 1)
+        assert sum(r.episodes.length) + r.tail == 300 and len(r.evaluation) == 1
