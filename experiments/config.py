@@ -31,7 +31,7 @@ else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 # An agent name: Brownian motion, or one or more NRES maps joined by "+"
-# ("N7", "N3+N7v3+N23"); the map grammar is horde.modality's (docs/method.md); or a
+# ("N7", "N3+N7v3+N23"); the map grammar is horde.modalities (docs/method.md); or a
 # baseline (docs/baselines.md): the monolithic tabular learner "mono-N<n>", SB3's "dqn", "ppo";
 # or the ceiling "oracle", a controller that knows the board and learns nothing.
 _MONO_RE = re.compile(r"^mono-N[1-9]\d*$")
@@ -226,6 +226,52 @@ PRESETS: dict[str, ExperimentConfig] = {
 # (experiments.jobs.moving_rewards.agents_at); `--agents ...,dqn,ppo` adds the deep-RL baselines.
 PRESET_GRIDS: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {
     "moving-rewards": (("priorities", PRIORITIES), ("swap_rewards_at", (75_000, None))),
+}
+
+
+
+@dataclass(frozen=True)
+class NavConfig:
+    """An experiment on an episodic navigation env through its adapter (experiments.jobs.nav_run).
+
+    Each (agent, run) plays ``steps`` environment steps, learning from every one, and then
+    (``eval_episodes`` > 0) a greedy evaluation with learning off; every episode is recorded
+    (experiments.episodes). Agents: hordes named as on WaterWorld (``N5h4``; their other
+    parameters at AgentConfig's defaults) or ``random`` (uniform over the adapter's actions).
+    """
+
+    name: str
+    """The experiment's name (the default results directory is results/<name>)."""
+    env: str
+    """A Gymnasium id (MiniGrid ids: the minigrid package registers them on import)."""
+    agents: tuple[str, ...]
+    """Agents to run."""
+    adapter: str = "envs.minigrid:MiniGridAdapter"
+    """The env's adapter, as ``package.module:Class``."""
+    runs: int = 20
+    """Runs per agent."""
+    steps: int = 100_000
+    """Environment steps per run (the training budget)."""
+    seed: int = 0
+    """Experiment seed: run i of agent A plays with run_seed(seed, A, i)."""
+    eval_episodes: int = 20
+    """Greedy evaluation episodes after training (on an env reset with the run seed + 1000)."""
+
+    def run_config(self, agent: str) -> "NavConfig":
+        """What one task needs to run ``agent`` (this config: it is small and picklable)."""
+        return self
+
+
+NAV_PRESETS: dict[str, NavConfig] = {
+    # MiniGrid (docs/environments.md): RL Zoo's benchmark env and budget (100k steps), and the
+    # 16 x 16 room; the horde's maps have one place cell per grid square and four headings.
+    "minigrid-empty5": NavConfig(name="minigrid-empty5", env="MiniGrid-Empty-Random-5x5-v0",
+                                 agents=("N5h4", "random"), steps=100_000),
+    "minigrid-empty16": NavConfig(name="minigrid-empty16", env="MiniGrid-Empty-16x16-v0",
+                                  agents=("N16h4", "random"), steps=1_000_000),
+    # 19 x 19, four rooms whose wall gaps, start and goal are drawn anew every episode.
+    "minigrid-fourrooms": NavConfig(name="minigrid-fourrooms", env="MiniGrid-FourRooms-v0",
+                                    agents=("N19h4", "random"), steps=1_000_000),
 }
 
 
@@ -486,7 +532,7 @@ def validate_agent_name(name: str) -> str:
         raise ValueError(f"unknown agent {name!r}: expected 'brownian', 'N<k>' (k >= 1, e.g. "
                          "'N7'), 'N<k>v<V>', 'O<m>' (m odd >= 3), 'O<m>v<V>', maps joined by "
                          "'+' (e.g. 'N3+N7+N23+O11'), a baseline 'mono-N<k>', 'dqn', 'ppo', or 'oracle'")
-    from horde.modality import maps_name, parse_maps
+    from horde.modalities import maps_name, parse_maps
 
     try:
         specs = parse_maps(name)
@@ -519,7 +565,7 @@ def agent_maps(name: str) -> list[int]:
     validate_agent_name(name)
     if agent_kind(name) != "neorl":
         return []
-    from horde.modality import parse_maps
+    from horde.modalities import parse_maps
 
     return [s.n for s in parse_maps(name)]
 
@@ -680,7 +726,7 @@ def _has_object_vector_map(agent) -> bool:
     try:
         if agent_kind(agent) != "neorl":
             return False
-        from horde.modality import parse_maps
+        from horde.modalities import parse_maps
 
         return any(s.prefix == "O" for s in parse_maps(agent))
     except (ValueError, TypeError, AttributeError):
@@ -699,6 +745,6 @@ def table_bytes(agent: str, object_vector_keep: int = 0) -> int:
         return mono_resolution(agent) ** 6 * 4 * 4
     if kind != "neorl":
         return 0
-    from horde.modality import parse_maps, with_keep
+    from horde.modalities import parse_maps, with_keep
 
     return sum(s.table_floats * 4 for s in with_keep(parse_maps(agent), object_vector_keep))

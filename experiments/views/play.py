@@ -32,7 +32,7 @@ def play(agent_name: str = "brownian", steps: int = 10_000, seed: int = 0,
 
         agent = make_oracle(env)
     else:
-        agent = make_agent(config, extent=env.params.extent, seed=seed)
+        agent = make_agent(config, extent=env.params.extent, seed=seed, radius=env.params.radius)
     name = agent.name
     obs, info = env.reset(seed=seed)
     if oracle:
