@@ -1,0 +1,32 @@
+"""Compile the project's larger numba kernels into their on-disk caches (run by conftest.py).
+
+On a fresh clone numba compiles every kernel once, minutes of CPU in all, and the test run
+pays it on one core. conftest.py starts this script in a separate process at the start of
+the session, so that the kernels the later test files need are compiled on the second core
+while the first tests run. It changes nothing a test checks: numba's cache holds the same
+machine code whichever process compiled it, and a kernel already cached loads in
+milliseconds. Order: the kernels first needed latest come first.
+"""
+from __future__ import annotations
+
+
+def main() -> None:
+    from envs.waterworld.params import GameParams
+    from experiments.baseline_config import MonoParams
+    from experiments.jobs import mono_run, oracle_run
+    from experiments.jobs.unlearning import diagnose
+    from horde.agents import AgentConfig
+
+    gp = GameParams()
+    mono_run.run(gp, "mono-N3", MonoParams(), 200, 0)
+    diagnose(gp, AgentConfig("N3+N7v3"), 2000, 0, block=1000)
+    oracle_run.run(gp, None, 200, 0)
+    from envs.horde_env import WaterWorldHordeEnv
+    from experiments.jobs.pettingzoo_policy import HordePolicy, play
+
+    env = WaterWorldHordeEnv(resolutions=(3, 7), max_cycles=50)
+    play(env, HordePolicy(env, "N3+N7", seed=0), 20, seed=0)
+
+
+if __name__ == "__main__":
+    main()
