@@ -5,7 +5,7 @@ pays it on one core. conftest.py starts this script in a separate process at the
 the session, so that the kernels the later test files need are compiled on the second core
 while the first tests run. It changes nothing a test checks: numba's cache holds the same
 machine code whichever process compiled it, and a kernel already cached loads in
-milliseconds. Order: the kernels first needed latest come first.
+milliseconds. Order: roughly the order in which the test files first need them.
 """
 from __future__ import annotations
 
@@ -17,10 +17,13 @@ def main() -> None:
     from experiments.jobs.unlearning import diagnose
     from horde.agents import AgentConfig
 
+    from experiments.jobs.run import run
+
     gp = GameParams()
-    mono_run.run(gp, "mono-N3", MonoParams(), 200, 0)
-    diagnose(gp, AgentConfig("N3+N7v3"), 2000, 0, block=1000)
-    oracle_run.run(gp, None, 200, 0)
+    run(gp, AgentConfig("N3+N7v3+O5"), 200, 0)  # the fast loop: tests/envs compares with it
+    oracle_run.run(gp, None, 200, 0)  # tests/envs/test_oracle.py
+    mono_run.run(gp, "mono-N3", MonoParams(), 200, 0)  # tests/experiments/test_baselines.py
+    diagnose(gp, AgentConfig("N3+N7v3"), 2000, 0, block=1000)  # tests/experiments/test_blocks.py
     from envs.horde_env import WaterWorldHordeEnv
     from experiments.jobs.pettingzoo_policy import HordePolicy, play
 
