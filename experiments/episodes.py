@@ -24,13 +24,13 @@ Written atomically (temp file, then ``os.replace``) like every run file.
 """
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from experiments import store
 from experiments.store import atomic_path, run_path
 
 KIND = "episodic"
@@ -101,17 +101,7 @@ def write_episodes(out: str | Path, agent: str, run: int, result: EpisodicResult
 
 def load_episodes(path: str | Path) -> dict[str, Any]:
     """An episodic run file as a dict (arrays; scalars as Python numbers); ValueError if unreadable."""
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in EPISODE_KEYS if k not in z.files]
-            if missing:
-                raise ValueError(f"{path}: not an episodic run file, missing {missing}")
-            d = {k: z[k] for k in z.files}
-    except (OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
-        raise ValueError(f"{path}: unreadable run file ({exc})") from None
-    for k, v in list(d.items()):
-        if v.ndim == 0:
-            d[k] = v.item()
+    d = store.read_npz(path, EPISODE_KEYS, "not an episodic run file, missing")
     if d["kind"] != KIND:
         raise ValueError(f"{path}: kind {d['kind']!r}, expected {KIND!r}")
     return d

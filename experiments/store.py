@@ -116,18 +116,25 @@ def load_run(path: str | Path, *, agent: str | None = None, run: int | None = No
     experiment seed say it must hold; a file that contradicts any of them (a run file copied
     to another agent's folder or run index) is refused (:func:`check_identity`).
     """
+    d = read_npz(path, RUN_KEYS, "missing arrays", keep_arrays=("reward",))
+    check_identity(d, path, agent=agent, run=run, seed=seed)
+    return d
+
+
+def read_npz(path: str | Path, keys, missing_says: str, keep_arrays=()) -> dict[str, Any]:
+    """A run file's arrays (no pickle), 0-d arrays as Python numbers except ``keep_arrays``;
+    ValueError naming ``path`` when it is unreadable or lacks any of ``keys``."""
     try:
         with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in RUN_KEYS if k not in z.files]
+            missing = [k for k in keys if k not in z.files]
             if missing:
-                raise ValueError(f"{path}: missing arrays {missing}")
+                raise ValueError(f"{path}: {missing_says} {missing}")
             d = {k: z[k] for k in z.files}
     except (OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
         raise ValueError(f"{path}: unreadable run file ({exc})") from None
     for k, v in list(d.items()):
-        if k != "reward" and v.ndim == 0:
+        if k not in keep_arrays and v.ndim == 0:
             d[k] = v.item()
-    check_identity(d, path, agent=agent, run=run, seed=seed)
     return d
 
 

@@ -670,15 +670,21 @@ class NeoRLAgent:
             eois_t = self._eois_t
             eois_t[:, :2] = seen
         self._check_body(float(body_t[0]), float(body_t[1]), "the next observation")
+        self.learn_transition(obs, eois, a, body_t, eois_t)
+        return True
+
+    def learn_transition(self, body, eois, action: int, body_t, eois_t) -> None:
+        """Every learner learns from one transition given in the horde's own terms: the body
+        (x, y, vx, vy) and the EoI rows (x, y, w) at decision time, the action taken, and the
+        body and EoIs after it (the fast loop's kernels; the doors translate to this)."""
         # s: the streams at decision time (the same kernel act ran).
-        arbiter.observe_streams(self.mi, self.mf, obs, eois, self._st, self._kt, self._nst)
-        learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, self._kt, a,
-                                 self._st_t, self._kt_t, self._nst_t, self.alpha32, self.gamma32,
-                                 self.config.terminate, self._y,
+        arbiter.observe_streams(self.mi, self.mf, body, eois, self._st, self._kt, self._nst)
+        learners.learn_from_body(self.q, self.mi, self.mf, body_t, eois_t, self._st, self._kt,
+                                 action, self._st_t, self._kt_t, self._nst_t, self.alpha32,
+                                 self.gamma32, self.config.terminate, self._y,
                                  self.config.learn_on == LearnOn.CELL_CHANGE, self.counts,
                                  self.schedule_code, self.schedule_params)
         self.steps += 1
-        return True
 
 
 def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_weights=None,

@@ -155,19 +155,19 @@ def random_action(rng):
 
 
 @njit(cache=True, inline="always")
-def select_action(qtot, epsilon, rng):
-    """argmax_a qtot[a] over the four thrusts, uniform random tie-break; ε-greedy.
+def select_among(qtot, n, epsilon, rng):
+    """argmax_a qtot[a] over the first ``n`` actions, uniform random tie-break; ε-greedy.
 
-    qtot: float64[4].  With epsilon > 0, one uniform draw decides exploration
-    (then one more picks the thrust); ties cost one draw; otherwise no draw.
+    qtot: float64[>= n].  With epsilon > 0, one uniform draw decides exploration
+    (then one more picks the action); ties cost one draw; otherwise no draw.
     """
     if epsilon > 0.0:
         if rng.random() < epsilon:
-            return uniform_index(rng, NUM_THRUSTS)
+            return uniform_index(rng, n)
     best = qtot[0]
     best_a = 0
     n_best = 1
-    for a in range(1, NUM_THRUSTS):
+    for a in range(1, n):
         v = qtot[a]
         if v > best:
             best = v
@@ -178,12 +178,24 @@ def select_action(qtot, epsilon, rng):
     if n_best == 1:
         return best_a
     j = uniform_index(rng, n_best)
-    for a in range(NUM_THRUSTS):
+    for a in range(n):
         if qtot[a] == best:
             if j == 0:
                 return a
             j -= 1
     return best_a  # unreachable
+
+
+@njit(cache=True, inline="always")
+def select_action(qtot, epsilon, rng):
+    """:func:`select_among` over the four thrusts (qtot: float64[4])."""
+    return select_among(qtot, NUM_THRUSTS, epsilon, rng)
+
+
+@njit(cache=True)
+def select_among_boxed(qtot, n, epsilon, box):
+    """:func:`select_among` drawing from ``box.rng`` (``horde.rngbox``: cheap per call)."""
+    return select_among(qtot, n, epsilon, box.rng)
 
 
 def _build_superposition(salt):

@@ -28,7 +28,7 @@ import numpy as np
 
 from horde import arbiter, learners
 from horde.adapter import check_adapter
-from horde.agents import AgentConfig, LearnOn, NeoRLAgent, schedule_kwargs
+from horde.agents import AgentConfig, NeoRLAgent, schedule_kwargs
 from horde.observation import EOI_KIND
 
 
@@ -79,15 +79,9 @@ class Navigator:
     def act(self, o) -> int:
         """The horde action (0 .. A - 1) at the observation: argmax of the superposition,
         uniform tie-break; with probability epsilon a uniform action instead."""
-        rng = self.agent.rng
-        n = self.num_actions
-        if self.epsilon > 0.0 and rng.random() < self.epsilon:
-            return int(rng.random() * n)
-        q = self.q_total(o)
-        best = np.flatnonzero(q == q.max())
-        if best.size == 1:
-            return int(best[0])
-        return int(best[int(rng.random() * best.size)])
+        self.q_total(o)  # into self._qtot
+        return int(arbiter.select_among_boxed(self._qtot, self.num_actions, self.epsilon,
+                                              self.agent.rng_box))
 
     def learn(self, o, action: int) -> bool:
         """Every learner learns from the transition o.body -> o.body_t under ``action``;
@@ -97,15 +91,7 @@ class Navigator:
         act = int(action)
         if not 0 <= act < self.num_actions:
             raise ValueError(f"action {action!r} is not a horde action 0..{self.num_actions - 1}")
-        a = self.agent
-        eois = self._weighted(o.eois)
-        arbiter.observe_streams(a.mi, a.mf, o.body, eois, a._st, a._kt, a._nst)
-        learners.learn_from_body(a.q, a.mi, a.mf, o.body_t, o.eois_t, a._st, a._kt, act,
-                                 a._st_t, a._kt_t, a._nst_t, a.alpha32, a.gamma32,
-                                 a.config.terminate, a._y,
-                                 a.config.learn_on == LearnOn.CELL_CHANGE, a.counts,
-                                 a.schedule_code, a.schedule_params)
-        a.steps += 1
+        self.agent.learn_transition(o.body, self._weighted(o.eois), act, o.body_t, o.eois_t)
         return True
 
     def __repr__(self):
