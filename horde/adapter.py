@@ -25,6 +25,11 @@ Methods (``o`` is the :class:`horde.observation.Observation` to fill):
 truncated, info, o)`` after the env's step, before any reset (fills ``o.body_t``,
 ``o.eois_t``, sets ``o.transition``); ``success(reward, terminated, truncated, info)``: did
 the episode that just ended reach its goal.
+
+An agent built without its env (``NeoRLAgent(...)``, ``make_agent(config)``) reads an env's
+observations through :func:`default_adapter`: the adapter the installed distribution
+names as its home env's (the entry point group ``horde.default_adapter`` of
+pyproject.toml), so horde's code names no env.
 """
 from __future__ import annotations
 
@@ -33,6 +38,8 @@ import math
 ATTRIBUTES = ("extent", "actions", "action_names", "kinds", "kind_weights", "num_eois",
               "velocity_max", "headings", "displacement", "clips")
 METHODS = ("begin", "observe", "after", "success")
+DEFAULT_GROUP = "horde.default_adapter"
+"""The entry point group whose one entry makes the default adapter (called with no arguments)."""
 
 
 def check_adapter(adapter) -> None:
@@ -60,3 +67,21 @@ def check_adapter(adapter) -> None:
                          f"{adapter.kind_weights!r} must be of one length >= 1")
     if int(adapter.num_eois) < 1:
         raise ValueError(f"{name}.num_eois={adapter.num_eois!r}: must be >= 1")
+
+
+_default = []
+
+
+def default_adapter():
+    """A fresh adapter of the distribution's home env (see the module docstring; the entry
+    point is looked up once per process). One-line ValueError if none is installed."""
+    if not _default:
+        from importlib.metadata import entry_points
+
+        found = list(entry_points(group=DEFAULT_GROUP))
+        if len(found) != 1:
+            raise ValueError(f"no default adapter ({len(found)} entry points in group "
+                             f"{DEFAULT_GROUP!r}; reinstall the package: pip install -e .): build "
+                             "the agent with its env, make_agent(config, env), or pass adapter=")
+        _default.append(found[0].load())
+    return _default[0]()

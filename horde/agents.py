@@ -14,8 +14,10 @@ Everything a user wants to look at stays visible: ``table(map)`` is the map's
 ``Q[s, a, k]`` (A = ``num_actions`` actions: 4, WaterWorld's thrusts, unless the agent
 is built for another env's actions), ``learner(name)`` a single learner's ``Q_k[s, a]`` (views,
 never copies), and ``value_map`` / ``policy_map`` / ``q_field`` render them
-on the grid.  Observation layout (docs/contracts.md): float64
-``[x, y, vx, vy, c0x, c0y, c0kind, c1x, ...]``, length 4 + 3C.
+on the grid.  The API door reads an env's observations through the agent's adapter
+(horde.adapter: the env's own when built with it, ``make_agent(config, env)``; else
+``horde.adapter.default_adapter()``), which translates them into the neutral observation
+(horde.observation); the agent weighs each EoI by its kind's priority.
 """
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ import numpy as np
 
 from horde.rngbox import BoxedRng
 from horde import arbiter, learners
+from horde.adapter import default_adapter
 from horde.arbiter import LEARNED, ORACLE, PRIORITIES, PRIORITY_RATE, Scale, priorities_code
 from horde.learners import schedule_code, schedule_params
 from horde.maps import Board, MapArrays, check_num_actions
@@ -34,6 +37,7 @@ from horde.modalities import MapSpec, maps_name, parse_maps, with_keep
 from horde.modalities.velocity import VELOCITY_MAX, check_velocity_max
 from horde.modalities.heading import refuse_headings
 from horde.nres import MapSet
+from horde.observation import BODY_VX, BODY_VY, Observation
 
 BROWNIAN = "brownian"
 ALPHA_MIN = 0.001
@@ -291,17 +295,19 @@ class NeoRLAgent:
     (the keep applies to every map given, overriding a MapSpec's own); extent: (W − 2r, H − 2r), the
     square the player lives in (``GameParams.extent``; a GameParams or an env is taken
     too); seed: run seed (the agent draws from agent_generator(seed)) or pass rng;
-    eoi_weights: the initial priorities (w_GOOD, w_BAD), the reward of each creep kind
+    eoi_weights: the initial priorities (w_GOOD, w_BAD), the reward of each EoI kind
     (paper: +1, −1; default (0, 0) for ``priorities="learned"``); priorities,
     priority_rate: see AgentConfig (the current weights are ``w``: float64[2]);
-    num_eois: creeps per step (sizes the buffers; the API door adapts to the
+    num_eois: EoIs per step (sizes the buffers; the API door adapts to the
     observation); radius: the creeps' radius r (pixels), read by object-vector maps
     (default: the GameParams' or env's given as extent, else ``horde.maps.DEFAULT_RADIUS``
     on the default extent; on any other plain extent an object-vector map asks for it);
     num_actions: A, the actions of every table ``Q[s, A, k]``, of the visit counts and of
     the arbiter's choice (default 4, WaterWorld's thrusts; an env's adapter gives its own
     through ``horde.navigation.make_navigator``). It is the env's, not the agent's config:
-    checkpoints store it beside the extent.
+    checkpoints store it beside the extent. adapter: what translates the env's observations
+    for :meth:`act` and :meth:`learn` (horde.adapter; default: the env's when ``extent`` is
+    an env that offers one, else ``horde.adapter.default_adapter()``, made on first use).
 
     Arrays (the state the compiled kernels work on): ``q: float32[total]`` all
     tables; ``mi, mf`` the compiled map arrays (horde.maps); ``qoff: int64[M + 1]``;
@@ -317,7 +323,7 @@ class NeoRLAgent:
                  bad_scale=1.0,
                  alpha_schedule="constant", alpha_min=ALPHA_MIN, alpha_power=ALPHA_POWER,
                  alpha_delay=ALPHA_DELAY, counts: np.ndarray | None = None,
-                 num_actions: int = learners.NUM_THRUSTS):
+                 num_actions: int = learners.NUM_THRUSTS, adapter=None):
         name = MapSet(resolutions, _board_extent(extent)).name
         self.config = AgentConfig(name=name, alpha=alpha, gamma=gamma,
                                   terminate=terminate, scale=scale, epsilon=epsilon,
@@ -394,13 +400,15 @@ class NeoRLAgent:
         self._boxed = BoxedRng()  # self.rng, boxed for the per-step kernel (horde.rngbox)
         self._st, self._kt, self._nst = self.arrays.stream_buffers()  # at decision time
         self._st_t, self._kt_t, self._nst_t = self.arrays.stream_buffers()  # after the step
+        self.adapter = _board_adapter(extent) if adapter is None else adapter
+        """Translates the env's observations (None: ``default_adapter()`` on first use)."""
+        self._o = Observation(self.arrays.num_eois)  # the API door's neutral observation
+        self._o.needs_eois_t = self.arrays.reads_eois
         self._resize_eois(self.arrays.num_eois)
 
     def _resize_eois(self, c: int) -> None:
-        self._eois = np.zeros((c, 3), dtype=np.float64)  # the API door's EoI buffer
-        self._eois_t = np.zeros((c, 3), dtype=np.float64)  # the EoIs after the step
+        self._eois = np.zeros((c, 3), dtype=np.float64)  # the EoIs (x, y, w) the arbiter reads
         self._es, self._ek = self.arrays.eoi_buffers(c)
-        self._body_t = np.zeros(4, dtype=np.float64)
         if self._st.shape[1] < self.arrays.stream_buffers(c)[0].shape[1]:
             # maps with one stream per EoI: the kernels write C streams
             self._st, self._kt, self._nst = self.arrays.stream_buffers(c)
@@ -442,7 +450,7 @@ class NeoRLAgent:
 
     @property
     def eoi_weights(self) -> tuple[float, float]:
-        """The current priorities (w_GOOD, w_BAD): the arbiter's weight of each creep kind."""
+        """The current priorities (w_GOOD, w_BAD): the arbiter's weight of each EoI kind."""
         return float(self.w[0]), float(self.w[1])
 
     def __repr__(self):
@@ -568,29 +576,33 @@ class NeoRLAgent:
                 f"[0, {ex:g}] x [0, {ey:g}]: the agent was built for another board size; "
                 "build it with the env's extent, e.g. make_agent(config, env)")
 
-    def _observed_eois(self, observation) -> tuple[np.ndarray, np.ndarray]:
-        """(the observation as float64, the agent's EoI buffer filled from it)."""
-        if self.headed:
-            refuse_headings(self.specs, "the observation vector (x, y, vx, vy, creeps...)")
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.ndim != 1 or obs.size < 4 or (obs.size - 4) % 3:
-            raise ValueError(f"observation must be float[4 + 3C] (x, y, vx, vy, creeps...), "
-                             f"got shape {obs.shape}")
-        c = (obs.size - 4) // 3
-        if self._eois.shape[0] != c:
-            self._resize_eois(c)
-        self._check_body(float(obs[0]), float(obs[1]), "the observation")
-        arbiter.eois_from_observation(obs, self.w[0], self.w[1], self._eois)
-        return obs, self._eois
+    def _observe(self, observation) -> Observation:
+        """The neutral observation of an env's observation (the adapter's translation), with
+        the EoIs weighed by the priorities into ``_eois``."""
+        if self.adapter is None:
+            self.adapter = default_adapter()
+        ad = self.adapter
+        if self.headed and not ad.headings:
+            refuse_headings(self.specs, f"{type(ad).__name__}'s body")
+        o = self._o
+        ad.observe(observation, o)
+        if o.num_eois != self._eois.shape[0]:
+            self._resize_eois(o.num_eois)
+        self._check_body(float(o.body[0]), float(o.body[1]), "the observation")
+        arbiter.weigh_eois(o.eois, self.w, self._eois)
+        return o
 
     def eois_from_observation(self, observation) -> np.ndarray:
-        """float64[C, 3] rows (x, y, w) from the observation's creep block (x, y, kind)."""
-        return self._observed_eois(observation)[1].copy()
+        """float64[C, 3]: the EoI rows (x, y, w) the arbiter reads for an env's observation
+        (the adapter's EoIs, each weighed by its kind's priority)."""
+        self._observe(observation)
+        return self._eois.copy()
 
     def act(self, observation) -> int:
-        """Greedy thrust (0 up, 1 left, 2 right, 3 down) by superposition; the fast loop's kernel."""
-        obs, eois = self._observed_eois(observation)
-        return int(arbiter.act_boxed(self.q, self.mi, self.mf, obs, eois, self.scales,
+        """Greedy action (WaterWorld: thrust 0 up, 1 left, 2 right, 3 down) by superposition;
+        the fast loop's kernel."""
+        o = self._observe(observation)
+        return int(arbiter.act_boxed(self.q, self.mi, self.mf, o.body, self._eois, self.scales,
                                      self.config.epsilon, self.rng_box, self._st,
                                      self._kt, self._nst, self._es, self._ek, self._qtot))
 
@@ -630,13 +642,13 @@ class NeoRLAgent:
     def learn(self, observation, action, next_observation, info=None, *, reward=None) -> bool:
         """Update every learner from the body transition observation -> next_observation.
 
-        info (the env's step info) decides what the transition is:
-        ``info["transition"]`` False (dead board, status 2) means no transition:
-        nothing is learnt; ``info["board_reset"]`` True means next_observation
-        already shows the new board, so s' is read from ``info["player_before_reset"]``
-        (the post-move x, y, vx, vy), never the centre the reset put the player at.
-        Maps whose streams read the creeps (object-vector cells) read them after the step
-        from ``info["eois_before_reset"]`` (a caught creep where it was caught), always.
+        The adapter translates the step (horde.adapter, ``after``): on WaterWorld,
+        ``info["transition"]`` False (dead board, status 2) means no transition: nothing is
+        learnt; s' is ``info["player_before_reset"]`` (the post-move x, y, vx, vy, before any
+        new board; needed when ``info["board_reset"]`` says next_observation shows a new
+        board) or else next_observation's body. Maps whose streams read the EoIs after the
+        step (object-vector cells) read them from ``info["eois_before_reset"]`` (an EoI that
+        ended where it ended), always.
 
         Priorities: ``learned`` takes one LMS step on ``reward`` (the step's reward) and
         ``info["captured_good"]``, ``info["captured_bad"]``; ``oracle`` reads
@@ -644,8 +656,6 @@ class NeoRLAgent:
         Returns whether a transition was learnt.
         """
         self._learn_priorities(info, reward)
-        if info is not None and not info.get("transition", True):
-            return False
         a = int(action)
         if not 0 <= a < self.num_actions:
             if self.num_actions == learners.NUM_THRUSTS:
@@ -653,38 +663,18 @@ class NeoRLAgent:
                                  "uses NOOP)")
             raise ValueError(f"action {action!r} is not one of this agent's actions "
                              f"0..{self.num_actions - 1}")
-        obs, eois = self._observed_eois(observation)
-        body_t = self._body_t
-        if info is not None and info.get("board_reset", False):
-            if "player_before_reset" not in info:
-                raise ValueError("info['board_reset'] is set but info['player_before_reset'] is "
-                                 "missing: the post-move position is needed as s'")
-            before = np.asarray(info["player_before_reset"], dtype=np.float64)
-            if before.size < 4 and any(sp.v > 1 for sp in self.specs):
-                raise ValueError("info['player_before_reset'] must hold (x, y, vx, vy): maps "
-                                 "with a velocity suffix need the post-move velocity")
-            body_t[:] = 0.0
-            body_t[:min(4, before.size)] = before[:4]
-        else:
-            nxt = np.asarray(next_observation, dtype=np.float64)
-            body_t[:] = nxt[:4]
-        eois_t = eois  # place maps do not read the EoIs after the step
-        if self.arrays.reads_eois:
-            # The streams' s': each creep where the step left it, a caught one where it was
-            # caught (not where it respawned), before any reset: the env's info says so.
-            seen = None if info is None else info.get("eois_before_reset")
-            if seen is None:
-                raise ValueError(f"{self.name} reads the creeps after the step: learn() needs the "
-                                 "env's info with 'eois_before_reset' (float64[C, 2], a caught "
-                                 "creep where it was caught)")
-            seen = np.asarray(seen, dtype=np.float64)
-            if seen.shape != (eois.shape[0], 2):
-                raise ValueError(f"info['eois_before_reset'] must be float64[{eois.shape[0]}, 2] "
-                                 f"(x, y per creep), got shape {seen.shape}")
-            eois_t = self._eois_t
-            eois_t[:, :2] = seen
-        self._check_body(float(body_t[0]), float(body_t[1]), "the next observation")
-        self.learn_transition(obs, eois, a, body_t, eois_t)
+        o = self._observe(observation)
+        if not self.adapter.after(next_observation, reward, False, False, info, o):
+            return False
+        if any(sp.v > 1 for sp in self.specs) and not np.isfinite(
+                o.body_t[[BODY_VX, BODY_VY]]).all():
+            raise ValueError(f"{type(self.adapter).__name__} gave no velocity after the step, "
+                             "which maps with a velocity suffix read: s' must hold (x, y, vx, vy)")
+        # place maps do not read the EoIs after the step; the streams of maps that do, each
+        # EoI where the step left it (where its stream ended, not where the env put it anew)
+        eois_t = o.eois_t if self.arrays.reads_eois else self._eois
+        self._check_body(float(o.body_t[0]), float(o.body_t[1]), "the next observation")
+        self.learn_transition(o.body, self._eois, a, o.body_t, eois_t)
         return True
 
     def learn_transition(self, body, eois, action: int, body_t, eois_t) -> None:
@@ -702,12 +692,13 @@ class NeoRLAgent:
 
 
 def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_weights=None,
-               num_eois=None, radius=None):
+               num_eois=None, radius=None, adapter=None):
     """The agent a config names, drawing from agent_generator(seed).
 
-    extent: the board — (W − 2r, H − 2r), a GameParams or an env (then the creeps'
+    extent: the board — (W − 2r, H − 2r), a GameParams or an env (then the EoIs' kinds'
     rewards give the EoI weights, their number the buffers and their radius the
-    object-vector grids, unless given); radius: see NeoRLAgent.
+    object-vector grids, unless given; an env that offers ``horde_adapter()`` gives the
+    agent its adapter); radius, adapter: see NeoRLAgent.
     """
     if isinstance(config, str):
         config = AgentConfig(name=config)
@@ -728,7 +719,7 @@ def make_agent(config: AgentConfig, extent=(226.0, 226.0), seed=None, *, eoi_wei
                       learn_on=config.learn_on, object_vector_weight=config.object_vector_weight,
                       priorities=config.priorities, priority_rate=config.priority_rate,
                       object_vector_keep=config.object_vector_keep, radius=radius,
-                      bad_scale=config.bad_scale,
+                      bad_scale=config.bad_scale, adapter=adapter,
                       **schedule_kwargs(config))
 
 
@@ -761,3 +752,12 @@ def _board_params(board):
         if inner is not None and inner is not board:
             return _board_params(inner)
     return board if hasattr(board, "extent") and hasattr(board, "num_creeps") else None
+
+
+def _board_adapter(board):
+    """The adapter an env offers (``horde_adapter()``, on the env or its unwrapped self), else None."""
+    for b in (board, getattr(board, "unwrapped", None)):
+        hook = getattr(b, "horde_adapter", None)
+        if callable(hook):
+            return hook()
+    return None

@@ -2,7 +2,7 @@
 
 The control problem is never learnt as such: the agent's action values are
 the weighted sum of the prediction learners aimed at the cells where the
-elements of interest (EoIs, the creeps) are (docs/method.md, "Arbiter"):
+elements of interest (EoIs) are (docs/method.md, "Arbiter"):
 
     Q_tot(s, a) = Σ_maps scale_N Σ_i w_i Q_N[s_N,i, a, k_N,i]
 
@@ -18,8 +18,8 @@ thrusts, an adapter's actions for other envs), ties broken uniformly at random w
 draw from the agent's generator (a draw happens only when there is a tie),
 optional ε-greedy; on WaterWorld NOOP is never chosen.  The sums are accumulated in float64
 (maps outer, EoIs inner), reading ``Q[s_i, :, k_i]`` of each map.  EoIs are passed
-as ``eois: float64[C, 3]`` rows ``(x, y, w)`` — the Gymnasium observation's
-creep block ``(x, y, kind)`` has exactly this shape.
+as ``eois: float64[C, 3]`` rows ``(x, y, w)``: the neutral observation's rows ``(x, y, kind)``
+weighed by :func:`weigh_eois`.
 """
 from __future__ import annotations
 
@@ -77,16 +77,14 @@ def as_eois(eois) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def eois_from_observation(obs, w_good, w_bad, eois):
-    """Fill eois: float64[C, 3] with rows (x, y, w) from a WaterWorld observation.
-
-    obs: float64[4 + 3C] = x, y, vx, vy, then x, y, kind per creep (docs/contracts.md);
-    w = w_good for kind > 0 (GOOD), else w_bad: the reward of the kind (docs/method.md).
-    """
-    for j in range(eois.shape[0]):
-        eois[j, 0] = obs[4 + 3 * j]
-        eois[j, 1] = obs[5 + 3 * j]
-        eois[j, 2] = w_good if obs[6 + 3 * j] > 0.0 else w_bad
+def weigh_eois(eois, w, out):
+    """out[i] = (x, y, w[kind]) of the neutral EoI rows eois[i] = (x, y, kind) (horde.observation):
+    each EoI weighed by its kind's priority. eois, out: float64[C, 3] (may be one array);
+    w: float64[kinds]."""
+    for i in range(eois.shape[0]):
+        out[i, 0] = eois[i, 0]
+        out[i, 1] = eois[i, 1]
+        out[i, 2] = w[int(eois[i, 2])]
 
 
 PRIORITIES = ("static", "oracle", "learned")

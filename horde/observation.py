@@ -17,7 +17,9 @@ filling them (an *adapter*, :mod:`horde.adapter`) and nothing in horde knows the
                           it: ``x, y`` and ``ended`` (1.0: its stream ended this step, e.g.
                           a creep caught where it was caught, or the goal reached).
 
-Buffers are filled in place (no allocation per step). Only the first four body floats are
+Buffers are filled in place (no allocation per step; :meth:`Observation.resize` when an env's
+count of EoIs changes). NaN in ``body_t`` or ``eois_t``: the env did not say (e.g. no velocity
+after the step); a consumer that needs it refuses it. Only the first four body floats are
 read by maps without a heading suffix, so an env's own state array (WaterWorld's player
 ``x, y, vx, vy``) can serve as the body of its compiled loop.
 """
@@ -36,10 +38,12 @@ class Observation:
     """The four buffers of one body's neutral observation (see the module docstring).
 
     ``transition``: whether the last step was a body transition (False: nothing is learnt,
-    e.g. WaterWorld's board dealt without GOOD creeps, where the body does not move).
+    e.g. a board dealt without anything to reach, where the body does not move).
+    ``needs_eois_t``: set by the consumer when it reads ``eois_t`` (object-vector maps): an
+    adapter that cannot fill it then raises instead of leaving NaN.
     """
 
-    __slots__ = ("body", "eois", "body_t", "eois_t", "transition")
+    __slots__ = ("body", "eois", "body_t", "eois_t", "transition", "needs_eois_t")
 
     def __init__(self, num_eois: int):
         c = int(num_eois)
@@ -50,6 +54,15 @@ class Observation:
         self.body_t = np.zeros(BODY_SIZE, dtype=np.float64)
         self.eois_t = np.zeros((c, 3), dtype=np.float64)
         self.transition = True
+        self.needs_eois_t = False
+
+    def resize(self, num_eois: int) -> None:
+        """New zeroed EoI buffers for ``num_eois`` EoIs (the body's are kept)."""
+        c = int(num_eois)
+        if c < 0:
+            raise ValueError(f"num_eois must be >= 0, got {num_eois!r}")
+        self.eois = np.zeros((c, 3), dtype=np.float64)
+        self.eois_t = np.zeros((c, 3), dtype=np.float64)
 
     @property
     def num_eois(self) -> int:

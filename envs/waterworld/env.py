@@ -12,6 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .adapter import WaterWorldAdapter
 from .core import (BAD, DEAD_BOARD, GOOD, PLAY_ON, deal_board, env_decide_boxed, kind_reward,
                    set_swapped, write_observation)
 from .params import GameParams
@@ -203,6 +204,11 @@ class WaterWorldEnv(gym.Env):
 
     def close(self):
         self._view.close()
+
+    def horde_adapter(self):
+        """The horde's view of this env (envs.waterworld.adapter): what ``make_agent(config,
+        env)`` gives the agent to read its observations with."""
+        return WaterWorldAdapter(self)
 
     # -- State access -----------------------------------------------------------------
     def get_state(self) -> WaterWorldState:

@@ -26,10 +26,12 @@ from numba import njit
 
 from horde._jit import source_salt
 from horde.agents import AgentConfig, NeoRLAgent, initial_priorities, schedule_kwargs
+from envs.waterworld.adapter import observe_vector
 from horde.arbiter import act as arbiter_act
-from horde.arbiter import eois_from_observation
+from horde.arbiter import weigh_eois
 from horde.learners import CONSTANT, learn_learners, visit_step_sizes
 from horde.maps import KERNEL_MODULES, MI_A
+from horde.observation import BODY_SIZE
 
 ARBITER = "arbiter_0"
 
@@ -38,12 +40,14 @@ def _build_kernels(salt):
     """The policy's kernels; their numba cache keyed to the horde files they inline."""
 
     @njit(cache=True)
-    def horde_act(obs, w_good, w_bad, eois, q, mi, mf, scales, epsilon, box, st, kt, nst, es, ek,
+    def horde_act(obs, w, body, eois, q, mi, mf, scales, epsilon, box, st, kt, nst, es, ek,
                   qtot, base, num_cells, cell, s_learners, learner_actions, changed):
         """The arbiter's thrust from its observation, and each learner's own greedy thrust.
 
-        obs: float64[4 + 3C] the arbiter's observation; eois: float64[C, 3] scratch, filled
-        with (x, y, w) per creep, w = w_good / w_bad by kind; box: the arbiter's Generator
+        obs: float64[4 + 3C] the arbiter's observation, translated by WaterWorld's adapter
+        (envs.waterworld.adapter.observe_vector) into body: float64[5] and eois: float64[C, 3]
+        scratch, then each EoI weighed by its kind's priority w: float64[2] into (x, y, w)
+        (horde.arbiter.weigh_eois); box: the arbiter's Generator
         in a ``horde.rngbox.RngBox`` (cheap to pass per step); mi, mf: the compiled map
         arrays; st, kt, nst, es, ek, qtot: scratch (written: the maps' streams, the EoIs'
         readings and Q_tot, horde.arbiter.act). Learner i answers
@@ -53,8 +57,9 @@ def _build_kernels(salt):
         ``mi[0, MI_A]`` (the four thrusts here).
         """
         salt  # cache key (horde._jit): recompile when an inlined kernel changes
-        eois_from_observation(obs, w_good, w_bad, eois)
-        a = arbiter_act(q, mi, mf, obs, eois, scales, epsilon, box.rng, st, kt, nst, es, ek, qtot)
+        observe_vector(obs, body, eois)
+        weigh_eois(eois, w, eois)
+        a = arbiter_act(q, mi, mf, body, eois, scales, epsilon, box.rng, st, kt, nst, es, ek, qtot)
         n_a = mi[0, MI_A]
         n = 0
         for i in range(base.shape[0]):
@@ -76,7 +81,8 @@ def _build_kernels(salt):
     return horde_act
 
 
-horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter"))
+horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter",
+                                       "envs.waterworld.adapter"))
 
 
 def _learner_arrays(agent, rows):
@@ -205,6 +211,7 @@ class HordePolicy:
         self._next_cell = itemgetter("next_cell")
         self._transition = itemgetter("transition")
         self._eois = np.zeros((p.num_creeps, 3), dtype=np.float64)
+        self._body = np.zeros(BODY_SIZE, dtype=np.float64)
         # The learners' answers change a few at a time: a kept dict, updated where they did.
         self._learner_actions = np.full(num, -1, dtype=np.int64)
         self._changed = np.zeros(num, dtype=np.int64)
@@ -253,7 +260,7 @@ class HordePolicy:
         if self._s is None:
             self.reset(observations)
         a = self.agent
-        action, n = horde_act(observations[ARBITER], a.w[0], a.w[1], self._eois,
+        action, n = horde_act(observations[ARBITER], a.w, self._body, self._eois,
                               a.q, a.mi, a.mf, a.scales, a.config.epsilon, a.rng_box,
                               a._st, a._kt,
                               a._nst, a._es, a._ek, self._qtot, self._act_base,

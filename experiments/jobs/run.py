@@ -26,12 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import (BAD, CKIND, CX, CY, DEAD_BOARD, GOOD, PLAY_ON, deal_board,
+from envs.waterworld.adapter import neutral_eois
+from envs.waterworld.core import (BAD, CKIND, DEAD_BOARD, GOOD, PLAY_ON, deal_board,
                                   decide, kind_reward, set_swapped)
 from envs.waterworld.params import GameParams
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import AgentConfig, BrownianAgent, make_agent
-from horde.arbiter import LEARNED, ORACLE, act, learn_priorities, random_action
+from horde.arbiter import LEARNED, ORACLE, act, learn_priorities, random_action, weigh_eois
 from horde.learners import learn_from_body
 from horde.maps import KERNEL_MODULES, Board, MapArrays
 from horde.modalities.heading import refuse_headings
@@ -56,15 +57,6 @@ class RunResult:
     frames: int = 0
     """Game frames played: ``steps`` decisions × ``frame_skip``, less the early ends (a win or
     dead board ends a decision); the run's game time is ``frames / fps`` seconds."""
-
-
-@njit(cache=True, inline="always")
-def _fill_eois(creeps, w_good, w_bad, eois):
-    """eois[i] = (x, y, w) of creep i, w = the reward of its kind (the arbiter's weights)."""
-    for i in range(creeps.shape[0]):
-        eois[i, 0] = creeps[i, CX]
-        eois[i, 1] = creeps[i, CY]
-        eois[i, 2] = w_good if creeps[i, CKIND] > 0.0 else w_bad
 
 
 def _build_run_loop(salt):
@@ -109,7 +101,9 @@ def _build_run_loop(salt):
             if brownian:
                 a = random_action(agent_rng)
             else:
-                _fill_eois(creeps, w[0], w[1], eois)
+                # the creeps as neutral EoIs (the doors' one translation), weighed by priority
+                neutral_eois(creeps, CKIND, eois)
+                weigh_eois(eois, w, eois)
                 # writes st_tm1: the maps' streams before the move
                 a = act(q, mi, mf, player, eois, scales, epsilon, agent_rng, st_tm1, kt_tm1,
                         nst_tm1, es, ek, qtot)
@@ -138,7 +132,8 @@ def _build_run_loop(salt):
 
 
 run_loop = _build_run_loop(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter",
-                                       "envs.waterworld.core", "envs.waterworld.params"))
+                                       "envs.waterworld.core", "envs.waterworld.params",
+                                       "envs.waterworld.adapter"))
 
 
 def _check_int8_rewards(p: GameParams) -> None:
