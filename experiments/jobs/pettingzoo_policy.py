@@ -36,8 +36,9 @@ from horde.observation import BODY_SIZE
 ARBITER = "arbiter_0"
 
 
-def _build_kernels(salt):
-    """The policy's kernels; their numba cache keyed to the horde files they inline."""
+def _build_kernels(salt, adapter_salt):
+    """The policy's kernels; their numba cache keyed to the horde files they inline (salt)
+    and to WaterWorld's adapter (adapter_salt)."""
 
     @njit(cache=True)
     def horde_act(obs, w, body, eois, q, mi, mf, scales, epsilon, box, st, kt, nst, es, ek,
@@ -57,6 +58,7 @@ def _build_kernels(salt):
         ``mi[0, MI_A]`` (the four thrusts here).
         """
         salt  # cache key (horde._jit): recompile when an inlined kernel changes
+        adapter_salt
         observe_vector(obs, body, eois)
         weigh_eois(eois, w, eois)
         a = arbiter_act(q, mi, mf, body, eois, scales, epsilon, box.rng, st, kt, nst, es, ek, qtot)
@@ -81,8 +83,8 @@ def _build_kernels(salt):
     return horde_act
 
 
-horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter",
-                                       "envs.waterworld.adapter"))
+horde_act = _build_kernels(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter"),
+                           source_salt("envs.waterworld.adapter"))
 
 
 def _learner_arrays(agent, rows):

@@ -120,9 +120,14 @@ def test_agents_hold_the_adapter_they_were_built_with():
     assert isinstance(agent.adapter, WaterWorldAdapter) and agent.adapter.num_eois == 3
     assert not agent.adapter.any_creeps
     obs, _ = env.reset(seed=0)
-    a = agent.act(obs)
-    nxt, _, _, _, info = env.step(a)
-    assert agent.learn(obs, a, nxt, info) and agent.steps == 1
+    while True:
+        a = agent.act(obs)
+        nxt, _, _, _, info = env.step(a)
+        if agent.learn(obs, a, nxt, info):
+            break
+        assert not info["transition"]  # a board dealt without GOOD creeps teaches nothing
+        obs = nxt
+    assert agent.steps == 1
     with pytest.raises(ValueError, match="velocity"):  # a velocity map needs the post-move v
         agent.learn(obs, a, nxt, dict(info, board_reset=True,
                                       player_before_reset=info["player_before_reset"][:2]))
