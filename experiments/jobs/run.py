@@ -59,8 +59,9 @@ class RunResult:
     dead board ends a decision); the run's game time is ``frames / fps`` seconds."""
 
 
-def _build_run_loop(salt):
-    """The loop, its numba cache keyed to every file whose kernels it inlines."""
+def _build_run_loop(salt, adapter_salt):
+    """The loop, its numba cache keyed to every file whose kernels it inlines (salt: horde's
+    and the game's; adapter_salt: WaterWorld's adapter)."""
 
     # The loop allocates nothing (all buffers come in), so numba's reference
     # counting is switched off: see horde._jit.NO_REFCOUNT.
@@ -87,6 +88,7 @@ def _build_run_loop(salt):
         int the step-size schedule, sp: float64[3] its parameters (horde.learners.step_size).
         """
         salt  # cache key (horde._jit): recompile when a kernel inlined here changes
+        adapter_salt
         good = 0
         bad = 0
         resets = 0
@@ -132,8 +134,8 @@ def _build_run_loop(salt):
 
 
 run_loop = _build_run_loop(source_salt(*KERNEL_MODULES, "horde.learners", "horde.arbiter",
-                                       "envs.waterworld.core", "envs.waterworld.params",
-                                       "envs.waterworld.adapter"))
+                                       "envs.waterworld.core", "envs.waterworld.params"),
+                           source_salt("envs.waterworld.adapter"))
 
 
 def _check_int8_rewards(p: GameParams) -> None:
