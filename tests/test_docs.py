@@ -99,9 +99,10 @@ def test_the_kept_sb3_run_files_give_the_numbers_the_docs_quote():
     (row_of_files,) = collect([ROOT / "docs" / "data" / "dqn-mountaincar-seed0"])
     assert (row_of_files.agent, row_of_files.setting) == ("dqn", "mountaincar")
     totals = row_of_files.totals
-    m, lo, hi = mean_ci(totals)
-    row = f"| dqn | mountaincar | {len(totals)} (of 20) | {m:.1f} [{lo:.1f}, {hi:.1f}] |"
-    assert row in (ROOT / "docs" / "baselines.md").read_text(encoding="utf-8"), row
-    assert f"{m:.1f} [{lo:.1f}, {hi:.1f}] over {len(totals)} of" in (ROOT / "README.md").read_text(
-        encoding="utf-8")
+    assert len(totals) == 20  # the protocol's count, fixed before any run was made
     assert np.all(np.isfinite(totals))
+    m, lo, hi = mean_ci(totals)
+    row = f"| dqn | mountaincar | 20 | {m:.1f} [{lo:.1f}, {hi:.1f}] |"
+    assert row in (ROOT / "docs" / "baselines.md").read_text(encoding="utf-8"), row
+    assert f"{m:.1f} [{lo:.1f}, {hi:.1f}], 20 runs" in (ROOT / "README.md").read_text(
+        encoding="utf-8")
