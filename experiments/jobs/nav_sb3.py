@@ -6,9 +6,11 @@ this run (experiments.jobs.nav_run dispatches them beside the hordes and the ran
 The idea: the baseline is PPO as RL Zoo (rl-baselines3-zoo, hyperparams/ppo.yml, the
 ``minigrid-defaults`` entry) trains it on MiniGrid, and all this module adds is the
 measurement around it: every training episode's end, return, length and success
-(:mod:`experiments.episodes`), and at the end RL Zoo's benchmark protocol, the
-deterministic policy played for ``eval_episodes`` episodes with the normalisation
-statistics frozen. RL Zoo's settings, written out (facts carried over; the code is ours):
+(:mod:`experiments.episodes`), and at the end the greedy evaluation every agent of the
+navigation presets gets: the deterministic policy played for ``eval_episodes`` episodes with
+the normalisation statistics frozen. (RL Zoo's benchmark samples PPO's actions on MiniGrid,
+``rl_zoo3/enjoy.py``; the training episodes are that stochastic policy's record.)
+RL Zoo's settings, written out (facts carried over; the code is ours):
 
 - ``minigrid.wrappers.FlatObsWrapper``: the 7 x 7 egocentric view (3 channels) and the
   mission string one-hot encoded, flattened (``view="flat"``). ``view="full"`` puts
@@ -16,6 +18,14 @@ statistics frozen. RL Zoo's settings, written out (facts carried over; the code 
   so that PPO sees what the horde's adapter reads from ``env.unwrapped``;
 - ``VecNormalize`` of observations and rewards with gamma 0.99, 8 environment copies
   (``DummyVecEnv``), ``MlpPolicy`` (SB3's default 64-64 tanh networks);
+- one thing RL Zoo's settings do not say, because the SB3 it ran did not need it: the flat
+  observation is declared float32 (``gymnasium.wrappers.DtypeObservation``; its values, small
+  integers, are unchanged). ``FlatObsWrapper`` declares a uint8 box, ``VecNormalize`` keeps a
+  1-D box's dtype, and since SB3 2.8 PPO's rollout buffer stores observations in the declared
+  dtype (up to 2.7 always float32): without the declaration the normalised observations
+  (floats in [-10, 10]) are cast to uint8 in the buffer, negatives wrapping round, and PPO
+  learns from numbers it never saw; its success then falls below the random policy's as it
+  trains (measured here; a curve like it is reported in rl-baselines3-zoo issue 500);
 - n_steps 128 per copy (512 on FourRooms), batch 64, 10 epochs, gae_lambda 0.95,
   gamma 0.99, ent_coef 0, learning rate 2.5e-4, clip 0.2 (constant).
 
@@ -63,15 +73,18 @@ def zoo_ppo(env_id: str) -> ZooPPO:
 
 
 def make_minigrid(env_id: str, view: str):
-    """``gymnasium.make(env_id)`` under RL Zoo's wrapper (``view="flat"``) or the full-grid one."""
+    """``gymnasium.make(env_id)`` under RL Zoo's wrapper (``view="flat"``) or the full-grid one,
+    its observation declared float32 (see the module docstring: the values are unchanged)."""
     import gymnasium as gym
     import minigrid  # noqa: F401  (registers the MiniGrid ids)
+    from gymnasium.wrappers import DtypeObservation
     from minigrid.wrappers import FlatObsWrapper, FullyObsWrapper
 
     if view not in VIEWS:
         raise ValueError(f"view={view!r}: choose one of {', '.join(VIEWS)}")
     env = gym.make(env_id)
-    return env, FlatObsWrapper(FullyObsWrapper(env) if view == "full" else env)
+    flat = FlatObsWrapper(FullyObsWrapper(env) if view == "full" else env)
+    return env, DtypeObservation(flat, np.float32)
 
 
 def _recorder_class():
@@ -159,7 +172,7 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
 
 
 def evaluate(model, normalizer, env_id: str, view: str, seed: int, episodes: int) -> EpisodeLog:
-    """RL Zoo's benchmark protocol: the deterministic policy for ``episodes`` episodes, no learning,
+    """The greedy evaluation: the deterministic policy for ``episodes`` episodes, no learning,
     observations normalised with the training statistics (frozen)."""
     log = EpisodeLog()
     if episodes <= 0:
