@@ -66,3 +66,47 @@ def test_ppo_with_rl_zoo_settings_plays_exactly_its_budget(view):
     assert e["end"].max() <= 1024 and (np.diff(e["end"]) > 0).all()
     with pytest.raises(ValueError, match="multiple of n_envs"):
         run("MiniGrid-Empty-Random-5x5-v0", view, 1001, seed=2)
+
+
+@pytest.mark.parametrize("view", ["flat", "full"])
+def test_ppos_observation_is_declared_float32_and_holds_the_flat_wrappers_values(view):
+    """FlatObsWrapper declares uint8; PPO's rollout buffer (SB3 >= 2.8) stores the declared dtype,
+    so the normalised observations must arrive in a float box (experiments.jobs.nav_sb3)."""
+    import gymnasium as gym
+    from minigrid.wrappers import FlatObsWrapper, FullyObsWrapper
+
+    from experiments.jobs.nav_sb3 import make_minigrid
+
+    _, env = make_minigrid("MiniGrid-Empty-Random-5x5-v0", view)
+    bare = gym.make("MiniGrid-Empty-Random-5x5-v0")
+    bare = FlatObsWrapper(FullyObsWrapper(bare) if view == "full" else bare)
+    assert bare.observation_space.dtype == np.uint8
+    assert env.observation_space.dtype == np.float32
+    assert env.observation_space.shape == bare.observation_space.shape
+    obs, ref = env.reset(seed=5)[0], bare.reset(seed=5)[0]
+    for _ in range(6):
+        assert obs.dtype == np.float32 and np.array_equal(obs, ref.astype(np.float32))
+        obs, ref = env.step(2)[0], bare.step(2)[0]
+
+
+def test_ppo_learns_from_the_normalised_observations_it_acted_on(monkeypatch):
+    """What PPO's update reads is the normalised observation (floats in [-10, 10]), not its
+    uint8 wrap-round: the cause of PPO's decline below random before the float32 declaration."""
+    pytest.importorskip("stable_baselines3", reason=SB3_REASON)
+    import stable_baselines3 as sb3
+
+    from experiments.jobs.nav_sb3 import run
+
+    seen = []
+    train = sb3.PPO.train
+
+    def spy(self):
+        seen.append(self.rollout_buffer.observations.copy())
+        return train(self)
+
+    monkeypatch.setattr(sb3.PPO, "train", spy)
+    run("MiniGrid-Empty-Random-5x5-v0", "flat", 2048, seed=2, eval_episodes=0)  # 2 rollouts
+    assert seen, "PPO never updated"
+    b = seen[0]
+    assert b.dtype == np.float32
+    assert b.min() < 0 and b.max() <= 10.0 and b.min() >= -10.0
