@@ -3,21 +3,23 @@
 It is the "single-headed" learner the paper argues against (docs/baselines.md):
 the same information a neoRL agent of one N x N map uses — where the body is
 and where the creeps are — but folded into one state and learnt as one
-control problem.  Its state is the joint (body's cell, nearest GOOD creep's
-cell, nearest BAD creep's cell) in an N x N place map (:func:`horde.cells.cell_of`,
+control problem.  Its state is the joint (body's cell, nearest attractive EoI's
+cell, nearest repellent EoI's cell) in an N x N place map (:func:`horde.cells.cell_of`,
 the frame of every place map), index ``(body * N² + good) * N² + bad``: N⁶
 states x 4 thrusts in one float32 table ``Q[s, a]``, zero at the start.
-"Nearest" is by squared Euclidean distance from the body to the creep's centre
+"Nearest" is by squared Euclidean distance from the body to the EoI's centre
 (the order of the Euclidean distance, without a square root's rounding), ties
-to the lower creep index.  A board with no creep of a kind (no BAD creep on an
-all-GOOD board; no GOOD creep after the winning capture, before the board is
-dealt anew) puts that kind in the body's own cell: a real creep is there only at
-the instant it is captured.  Learning is Q-learning of the game's own reward,
+to the lower EoI index.  A board with no EoI of a sign (on WaterWorld: no BAD
+creep on an all-GOOD board; no GOOD creep after the winning capture, before the
+board is dealt anew) puts that sign in the body's own cell: a real EoI is there
+only at the instant it is reached.  Learning is Q-learning of the game's own reward,
 ``Q(s, a) += α (r + γ max_a' Q(s', a') − Q(s, a))`` in float32 with no
 fast-math (the tests check it bit for bit against a plain loop); the action is
 :func:`horde.arbiter.select_action` on ``Q(s, ·)``: greedy with uniform random
-tie-breaks, ε-greedy.  Creeps come in as rows ``(x, y, kind)``, kind > 0 GOOD,
-else BAD — the creep block of the WaterWorld observation (docs/contracts.md).
+tie-breaks, ε-greedy.  The elements of interest come in as weighed rows
+``(x, y, w)`` (:func:`horde.arbiter.weigh_eois`'s output): ``w > 0`` attractive,
+else repellent; nothing here knows what an env's EoIs are (on WaterWorld,
+experiments.jobs.mono_run weighs GOOD creeps +1 and BAD ones -1).
 """
 from __future__ import annotations
 
@@ -42,7 +44,7 @@ def check_resolution(n) -> int:
 
 
 def num_states(n: int) -> int:
-    """N⁶: body cell x nearest GOOD creep's cell x nearest BAD creep's cell."""
+    """N⁶: body cell x nearest attractive EoI's cell x nearest repellent EoI's cell."""
     return check_resolution(n) ** 6
 
 
@@ -52,17 +54,18 @@ def allocate_table(n: int) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def nearest(x, y, creeps, good):
-    """Index of the creep of the given kind nearest (x, y), ties to the lower index; -1 if none.
+def nearest(x, y, eois, attractive):
+    """Index of the EoI of the given sign nearest (x, y), ties to the lower index; -1 if none.
 
-    creeps: float64[C, >=3] rows (x, y, kind); good: bool (kind > 0) or BAD (kind <= 0).
+    eois: float64[C, >=3] weighed rows (x, y, w); attractive: bool, True for w > 0, False
+    for w <= 0.
     """
     best = -1
     best_d = np.inf
-    for i in range(creeps.shape[0]):
-        if (creeps[i, 2] > 0.0) == good:
-            dx = creeps[i, 0] - x
-            dy = creeps[i, 1] - y
+    for i in range(eois.shape[0]):
+        if (eois[i, 2] > 0.0) == attractive:
+            dx = eois[i, 0] - x
+            dy = eois[i, 1] - y
             d = dx * dx + dy * dy
             if d < best_d:
                 best_d = d
@@ -74,19 +77,19 @@ def _build_kernels(salt):
     """The kernels that inline code of other files, their numba cache keyed to it (horde._jit)."""
 
     @njit(cache=True, inline="always")
-    def joint_state(x, y, creeps, n, ex, ey):
-        """The joint state index in [0, N⁶) of body (x, y) and the creeps (module docstring).
+    def joint_state(x, y, eois, n, ex, ey):
+        """The joint state index in [0, N⁶) of body (x, y) and the EoIs (module docstring).
 
-        x, y: float64 body position; creeps: float64[C, >=3] rows (x, y, kind);
+        x, y: float64 body position; eois: float64[C, >=3] weighed rows (x, y, w);
         n: int64 resolution; ex, ey: float64 map extent.
         """
         salt  # cache key (horde._jit): recompile when nres / arbiter / learners change
         k = n * n
         body = cell_of(x, y, n, ex, ey)
-        g = nearest(x, y, creeps, True)
-        b = nearest(x, y, creeps, False)
-        gc = body if g < 0 else cell_of(creeps[g, 0], creeps[g, 1], n, ex, ey)
-        bc = body if b < 0 else cell_of(creeps[b, 0], creeps[b, 1], n, ex, ey)
+        g = nearest(x, y, eois, True)
+        b = nearest(x, y, eois, False)
+        gc = body if g < 0 else cell_of(eois[g, 0], eois[g, 1], n, ex, ey)
+        bc = body if b < 0 else cell_of(eois[b, 0], eois[b, 1], n, ex, ey)
         return (body * k + gc) * k + bc
 
     @njit(cache=True, inline="always")

@@ -21,22 +21,29 @@ import time
 import numpy as np
 from numba import njit
 
-from envs.waterworld.core import CKIND, CX, CY, DEAD_BOARD, PLAY_ON, deal_board, decide, set_swapped
+from envs.waterworld.adapter import neutral_eois
+from envs.waterworld.core import CKIND, DEAD_BOARD, PLAY_ON, deal_board, decide, set_swapped
 from envs.waterworld.params import GameParams
 from experiments.baseline_config import MonoParams
 from experiments.jobs.run import RunResult, check_run_arguments
 from horde._jit import NO_REFCOUNT, source_salt
 from horde.agents import agent_generator
+from horde.arbiter import weigh_eois
 from horde.mono import allocate_table, check_resolution, joint_state, mono_action, q_learning_update
+
+
+SIGNS = np.array([1.0, -1.0])
+"""The weights the joint state reads the EoIs by (horde.mono: only their sign counts), per
+neutral kind (envs.waterworld.adapter: GOOD 0, BAD 1): a GOOD creep attractive, a BAD one
+repellent, whatever the game pays (under moving rewards too: the learner sees the reward)."""
 
 
 @njit(cache=True, inline="always")
 def _fill_creeps(creeps, rows):
-    """rows[i] = (x, y, kind) of creep i: the observation's creep block."""
-    for i in range(creeps.shape[0]):
-        rows[i, 0] = creeps[i, CX]
-        rows[i, 1] = creeps[i, CY]
-        rows[i, 2] = creeps[i, CKIND]
+    """rows[i] = (x, y, ±1) of creep i: its neutral EoI (one rule for every door) weighed by
+    SIGNS."""
+    neutral_eois(creeps, CKIND, rows)
+    weigh_eois(rows, SIGNS, rows)
 
 
 def _build_loop(salt):
@@ -82,7 +89,8 @@ def _build_loop(salt):
 
 
 mono_loop = _build_loop(source_salt("horde.mono", "horde.cells", "horde.arbiter", "horde.learners",
-                                    "envs.waterworld.core", "envs.waterworld.params"))
+                                    "envs.waterworld.core", "envs.waterworld.params",
+                                    "envs.waterworld.adapter"))
 
 
 def parse_agent(agent: str) -> int:

@@ -8,10 +8,11 @@ from horde import mono
 from horde.nres import PlaceCellMap
 
 
-def _creeps(rng, c, kinds=None):
+def _eois(rng, c):
+    """c weighed EoI rows (x, y, w), w = ±1 (on WaterWorld: a GOOD or a BAD creep)."""
     rows = np.zeros((c, 3))
     rows[:, :2] = rng.uniform(-5, 240, size=(c, 2))
-    rows[:, 2] = rng.choice([-1.0, 1.0], size=c) if kinds is None else kinds
+    rows[:, 2] = rng.choice([-1.0, 1.0], size=c)
     return rows
 
 
@@ -19,8 +20,8 @@ def _plain_state(x, y, rows, n, extent=(226.0, 226.0)):
     m = PlaceCellMap(n, extent)
     body = m.cell(x, y)
     out = []
-    for good in (True, False):
-        idx = [i for i in range(len(rows)) if (rows[i, 2] > 0) == good]
+    for attractive in (True, False):
+        idx = [i for i in range(len(rows)) if (rows[i, 2] > 0) == attractive]
         if not idx:
             out.append(body)
             continue
@@ -36,14 +37,14 @@ def test_joint_state_matches_plain_python(n):
     rng = np.random.default_rng(n)
     for _ in range(300):
         x, y = rng.uniform(-3, 230, size=2)
-        rows = _creeps(rng, int(rng.integers(1, 9)))
+        rows = _eois(rng, int(rng.integers(1, 9)))
         s = mono.joint_state(x, y, rows, n, 226.0, 226.0)
         assert s == _plain_state(x, y, rows, n) and 0 <= s < n ** 6
 
 
-def test_nearest_ties_go_to_the_lower_index_and_missing_kind_is_the_body_cell():
+def test_nearest_ties_go_to_the_lower_index_and_a_missing_sign_is_the_body_cell():
     rows = np.array([[100.0, 50.0, 1.0], [50.0, 100.0, 1.0], [200.0, 200.0, 1.0]])
-    # creeps 0 and 1 are at the same distance from (50, 50): creep 0 wins
+    # EoIs 0 and 1 are at the same distance from (50, 50): EoI 0 wins
     assert mono.nearest(50.0, 50.0, rows, True) == 0
     assert mono.nearest(50.0, 50.0, rows, False) == -1
     n, k = 7, 49
