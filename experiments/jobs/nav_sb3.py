@@ -21,8 +21,8 @@ RL Zoo's settings, written out (facts carried over; the code is ours):
 - one thing RL Zoo's settings do not say, because the SB3 it ran did not need it: the flat
   observation is declared float32 (``gymnasium.wrappers.DtypeObservation``; its values, small
   integers, are unchanged). ``FlatObsWrapper`` declares a uint8 box, ``VecNormalize`` keeps a
-  1-D box's dtype, and since SB3 2.8 PPO's rollout buffer stores observations in the declared
-  dtype (up to 2.7 always float32): without the declaration the normalised observations
+  1-D box's dtype, and since SB3 2.7.1 PPO's rollout buffer stores observations in the declared
+  dtype (up to 2.7.0 always float32): without the declaration the normalised observations
   (floats in [-10, 10]) are cast to uint8 in the buffer, negatives wrapping round, and PPO
   learns from numbers it never saw; its success then falls below the random policy's as it
   trains (measured here; a curve like it is reported in rl-baselines3-zoo issue 500);

@@ -70,7 +70,7 @@ def test_ppo_with_rl_zoo_settings_plays_exactly_its_budget(view):
 
 @pytest.mark.parametrize("view", ["flat", "full"])
 def test_ppos_observation_is_declared_float32_and_holds_the_flat_wrappers_values(view):
-    """FlatObsWrapper declares uint8; PPO's rollout buffer (SB3 >= 2.8) stores the declared dtype,
+    """FlatObsWrapper declares uint8; PPO's rollout buffer (SB3 >= 2.7.1) stores the declared dtype,
     so the normalised observations must arrive in a float box (experiments.jobs.nav_sb3)."""
     import gymnasium as gym
     from minigrid.wrappers import FlatObsWrapper, FullyObsWrapper
