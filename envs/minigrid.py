@@ -23,10 +23,17 @@ displacement   ``(S - 0.5, S - 0.5)``: an object-vector map ``O<2S-1>`` has one 
                offset in squares
 success        the episode terminated with a positive reward (the goal reached)
 =============  ===============================================================================
+
+It can also plan (:meth:`MiniGridAdapter.shortest_path`): a shortest sequence of the three
+actions from the env's state to the goal, by breadth-first search over (square, direction).
+That is the navigation presets' ceiling, the agent ``oracle``: a controller that knows the
+board, against which a learner's return is read (experiments.jobs.nav_run).
 """
 from __future__ import annotations
 
 import math
+
+from collections import deque
 
 from horde.observation import BODY_HEADING, EOI_ENDED, EOI_KIND
 
@@ -34,6 +41,8 @@ HEADING_OF_DIR = tuple(d * math.pi / 2 for d in range(4))
 """MiniGrid's agent_dir (0 east, 1 south, 2 west, 3 north) as a heading angle in radians."""
 ACTIONS = (0, 1, 2)
 ACTION_NAMES = ("left", "right", "forward")
+STEP_OF_DIR = ((1, 0), (0, 1), (-1, 0), (0, -1))
+"""The square one step forward, (d col, d row), per agent_dir (MiniGrid's DIR_TO_VEC)."""
 
 
 class MiniGridAdapter:
@@ -82,6 +91,51 @@ class MiniGridAdapter:
         eois[0, 0] = self.goal[0] + 0.5
         eois[0, 1] = self.goal[1] + 0.5
         eois[0, column] = value
+
+    def enterable(self, col: int, row: int) -> bool:
+        """Whether moving forward onto square (col, row) puts the agent there and keeps it alive:
+        empty, or an object it may overlap that is not lava (walls, closed doors and the like
+        block, as MiniGrid's step does)."""
+        grid = self.unwrapped.grid
+        if not (0 <= col < grid.width and 0 <= row < grid.height):
+            return False
+        cell = grid.get(col, row)
+        return cell is None or (cell.can_overlap() and cell.type != "lava")
+
+    def shortest_path(self) -> tuple[int, ...]:
+        """A shortest sequence of this adapter's actions (0 left, 1 right, 2 forward) that takes
+        the agent from the env's current square and direction onto the goal square, by
+        breadth-first search over (square, direction) with the actions tried in that order
+        (so the plan is a function of the state alone); ValueError if the goal cannot be
+        reached. Read from ``env.unwrapped`` (privileged: a controller that knows the board)."""
+        goal = self.find_goal()
+        col, row = (int(v) for v in self.unwrapped.agent_pos)
+        start = (col, row, int(self.unwrapped.agent_dir))
+        parent = {start: None}
+        frontier = deque([start])
+        while frontier:
+            state = frontier.popleft()
+            c, r, d = state
+            for a in ACTIONS:
+                if a == 2:
+                    nc, nr = c + STEP_OF_DIR[d][0], r + STEP_OF_DIR[d][1]
+                    if not self.enterable(nc, nr):
+                        continue
+                    nxt = (nc, nr, d)
+                else:
+                    nxt = (c, r, (d + (1 if a == 1 else -1)) % 4)
+                if nxt in parent:
+                    continue
+                parent[nxt] = (state, a)
+                if (nxt[0], nxt[1]) == goal:
+                    plan = []
+                    while parent[nxt] is not None:
+                        nxt, a = parent[nxt]
+                        plan.append(a)
+                    return tuple(reversed(plan))
+                frontier.append(nxt)
+        raise ValueError(f"MiniGridAdapter: the goal {goal} cannot be reached from square "
+                         f"{(col, row)} facing {start[2]} in {type(self.unwrapped).__name__}")
 
     # -- the adapter interface (horde.adapter) ----------------------------------
     def begin(self, obs, info, o) -> None:

@@ -265,15 +265,17 @@ class NavConfig:
 NAV_PRESETS: dict[str, NavConfig] = {
     # MiniGrid (docs/environments.md): RL Zoo's benchmark env and budget (100k steps), and the
     # 16 x 16 room; the horde's maps have one place cell per grid square and four headings.
-    # ppo / ppo-full: PPO with RL Zoo's MiniGrid settings on the egocentric view / the whole grid
-    # (experiments.jobs.nav_sb3; the baselines extra, refused without it).
+    # random: the floor; oracle: the ceiling, a shortest path planned on the board
+    # (experiments.jobs.nav_run.ShortestPathPolicy); ppo / ppo-full: PPO with RL Zoo's MiniGrid
+    # settings on the egocentric view / the whole grid (experiments.jobs.nav_sb3; the baselines
+    # extra, refused without it).
     "minigrid-empty5": NavConfig(name="minigrid-empty5", env="MiniGrid-Empty-Random-5x5-v0",
-                                 agents=("N5h4", "random", "ppo", "ppo-full"), steps=100_000),
+                                 agents=("N5h4", "random", "oracle", "ppo", "ppo-full"), steps=100_000),
     "minigrid-empty16": NavConfig(name="minigrid-empty16", env="MiniGrid-Empty-16x16-v0",
-                                  agents=("N16h4", "random", "ppo", "ppo-full"), steps=1_000_000),
+                                  agents=("N16h4", "random", "oracle", "ppo", "ppo-full"), steps=1_000_000),
     # 19 x 19, four rooms whose wall gaps, start and goal are drawn anew every episode.
     "minigrid-fourrooms": NavConfig(name="minigrid-fourrooms", env="MiniGrid-FourRooms-v0",
-                                    agents=("N19h4", "random", "ppo", "ppo-full"), steps=1_000_000),
+                                    agents=("N19h4", "random", "oracle", "ppo", "ppo-full"), steps=1_000_000),
 }
 
 

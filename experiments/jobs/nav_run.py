@@ -122,21 +122,59 @@ class RandomPolicy:
         return self
 
 
+class ShortestPathPolicy:
+    """The ceiling, ``oracle``: a controller that knows the board and learns nothing. At every
+    episode's start it asks the adapter for a shortest plan to the goal
+    (``adapter.shortest_path()``: envs.minigrid's breadth-first search over square and
+    direction) and plays it; the moves of a grid are deterministic, so the plan ends on the
+    goal (should it run out first, it plans again from where the agent is). Its return is the
+    most an agent can earn on the episodes it meets; it draws nothing, so a run is a function
+    of the env's seed alone."""
+
+    name = "oracle"
+
+    def __init__(self, adapter, seed=None):
+        if not callable(getattr(adapter, "shortest_path", None)):
+            raise ValueError(f"agent 'oracle' needs an adapter that can plan (a shortest_path() "
+                             f"method, as envs.minigrid.MiniGridAdapter has): {adapter!r} cannot")
+        self.adapter = adapter
+        self.plan: list[int] = []
+
+    def begin(self, o) -> None:
+        self.plan = list(self.adapter.shortest_path())[::-1]
+
+    def act(self, o) -> int:
+        if not self.plan:
+            self.plan = list(self.adapter.shortest_path())[::-1]
+        return self.plan.pop()
+
+    def learn(self, o, action) -> bool:
+        return False
+
+    def greedy(self) -> "ShortestPathPolicy":
+        return self
+
+
 SB3_VIEWS = {"ppo": "flat", "ppo-full": "full"}
 """The PPO agents of a navigation preset (experiments.jobs.nav_sb3, RL Zoo's MiniGrid settings) and
 the observation each learns from: ``ppo`` MiniGrid's flattened egocentric view (RL Zoo's wrapper),
 ``ppo-full`` the whole grid (``FullyObsWrapper``: the information the horde's adapter reads)."""
 
 
+POLICIES = {"random": RandomPolicy, "oracle": ShortestPathPolicy}
+"""The agents that are not hordes and not PPO: the random policy (the floor) and the ceiling."""
+
+
 def is_horde(agent: str) -> bool:
-    """Whether ``agent`` names a horde (not ``random``, not a PPO agent)."""
-    return agent != "random" and agent not in SB3_VIEWS
+    """Whether ``agent`` names a horde (not ``random`` or ``oracle``, not a PPO agent)."""
+    return agent not in POLICIES and agent not in SB3_VIEWS
 
 
 def make_policy(agent: str, adapter, seed: int):
-    """The agent named ``agent`` on ``adapter``: ``random``, or a horde (``horde.navigation``)."""
-    if agent == "random":
-        return RandomPolicy(adapter, seed)
+    """The agent named ``agent`` on ``adapter``: ``random``, ``oracle``, or a horde
+    (``horde.navigation``)."""
+    if agent in POLICIES:
+        return POLICIES[agent](adapter, seed)
     from horde.navigation import make_navigator
 
     return make_navigator(agent, adapter, seed)

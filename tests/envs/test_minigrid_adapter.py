@@ -119,3 +119,57 @@ def test_an_env_without_a_goal_is_refused():
         MiniGridAdapter(env).begin(None, {}, Observation(1))
     with pytest.raises(ValueError, match="needs a MiniGrid env"):
         MiniGridAdapter(object())
+
+
+# --------------------------------------------------------------------------- the planner (the ceiling)
+def test_the_shortest_path_on_empty_5x5_is_its_five_moves():
+    env = gym.make("MiniGrid-Empty-5x5-v0")
+    env.reset(seed=0)  # the agent at (1, 1) facing east, the goal at (3, 3)
+    assert MiniGridAdapter(env).shortest_path() == (FORWARD, FORWARD, RIGHT, FORWARD, FORWARD)
+
+
+def _play(env_id, seed, actions):
+    """Reset env_id with seed, play actions; the step count at which it terminated (or None)."""
+    env = gym.make(env_id)
+    env.reset(seed=seed)
+    for k, a in enumerate(actions, 1):
+        _, reward, terminated, truncated, _ = env.step(a)
+        if terminated:
+            return k if reward > 0 else None
+        if truncated:
+            return None
+    return None
+
+
+@pytest.mark.parametrize("env_id,seeds", [("MiniGrid-Empty-Random-5x5-v0", range(12)),
+                                          ("MiniGrid-FourRooms-v0", range(6))])
+def test_a_plan_reaches_the_goal_on_its_last_move_in_the_real_env(env_id, seeds):
+    for seed in seeds:
+        env = gym.make(env_id)
+        env.reset(seed=seed)
+        plan = MiniGridAdapter(env).shortest_path()
+        assert _play(env_id, seed, plan) == len(plan), (env_id, seed, plan)
+
+
+def test_no_shorter_sequence_reaches_the_goal():
+    """Every sequence of the three actions one move shorter than the plan fails (exhaustive)."""
+    import itertools
+
+    for seed in range(4):
+        env = gym.make("MiniGrid-Empty-Random-5x5-v0")
+        env.reset(seed=seed)
+        k = len(MiniGridAdapter(env).shortest_path())
+        if k < 2:
+            continue
+        for seq in itertools.product((LEFT, RIGHT, FORWARD), repeat=k - 1):
+            assert _play("MiniGrid-Empty-Random-5x5-v0", seed, seq) is None, (seed, seq)
+
+
+def test_an_enclosed_goal_is_refused_by_the_planner():
+    env = gym.make("MiniGrid-Empty-5x5-v0")
+    env.reset(seed=0)
+    u = env.unwrapped
+    u.grid.set(2, 3, Wall())
+    u.grid.set(3, 2, Wall())  # with the outer walls the goal (3, 3) is closed in
+    with pytest.raises(ValueError, match=r"goal \(3, 3\) cannot be reached"):
+        MiniGridAdapter(env).shortest_path()

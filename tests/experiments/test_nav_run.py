@@ -50,7 +50,7 @@ def test_every_nav_preset_plays(preset):
     from experiments.jobs.nav_run import check
 
     cfg = NAV_PRESETS[preset]
-    assert {"random", "ppo", "ppo-full"} <= set(cfg.agents)
+    assert {"random", "oracle", "ppo", "ppo-full"} <= set(cfg.agents)
     ours = tuple(a for a in cfg.agents if a not in SB3_VIEWS)  # PPO: the tests below
     check(replace(cfg, agents=ours))
     for agent in ours:
@@ -120,3 +120,33 @@ def test_ppo_agents_run_through_the_preset(ray_session, tmp_path):
         # the run file is nav_sb3's run with the run's seed (the view the agent names)
         r = nav_sb3.run("MiniGrid-Empty-Random-5x5-v0", view, 1024, d["seed"], eval_episodes=20)
         assert np.array_equal(np.asarray(r.episodes.end), d["episode_end"])
+
+
+def test_oracle_plays_a_shortest_path_every_episode_and_learns_nothing():
+    """The ceiling (ShortestPathPolicy): every episode succeeds in the planner's number of steps."""
+    import gymnasium as gym
+
+    from envs.minigrid import MiniGridAdapter
+    from experiments.jobs.nav_run import is_horde, make_policy
+
+    r = run("MiniGrid-Empty-Random-5x5-v0", "envs.minigrid:MiniGridAdapter", "oracle", 600, 3,
+            eval_episodes=5)
+    e = r.episodes.arrays()
+    assert e["success"].all() and len(r.evaluation) == 5 and r.evaluation.arrays()["success"].all()
+    # the same episodes replayed: each one's length is the planner's from its start
+    env = gym.make("MiniGrid-Empty-Random-5x5-v0")
+    env.reset(seed=3)
+    for length in e["length"]:
+        plan = MiniGridAdapter(env).shortest_path()
+        assert len(plan) == length
+        for a in plan:
+            env.step(a)
+        env.reset()
+    assert np.allclose(e["return"], 1 - 0.9 * e["length"] / 100)
+    assert not is_horde("oracle")
+
+    class Blind:
+        pass
+
+    with pytest.raises(ValueError, match="agent 'oracle' needs an adapter that can plan"):
+        make_policy("oracle", Blind(), 0)
