@@ -72,6 +72,9 @@ def play(env, adapter, agent, steps: int | None, episodes: int | None, seed: int
     from horde.observation import Observation
 
     o = Observation(adapter.num_eois)
+    bind = getattr(agent, "bind", None)
+    if bind is not None:  # an agent that reads the board (the ceiling) reads this env's
+        bind(adapter)
     obs, info = env.reset(seed=seed)
     adapter.begin(obs, info, o)
     agent.begin(o)
@@ -139,6 +142,12 @@ class ShortestPathPolicy:
                              f"method, as envs.minigrid.MiniGridAdapter has): {adapter!r} cannot")
         self.adapter = adapter
         self.plan: list[int] = []
+
+    def bind(self, adapter) -> None:
+        """Plan on ``adapter``'s env from now on (play() binds the env it plays: the evaluation's
+        env is not the training's)."""
+        self.adapter = adapter
+        self.plan = []
 
     def begin(self, o) -> None:
         self.plan = list(self.adapter.shortest_path())[::-1]

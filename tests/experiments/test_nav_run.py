@@ -129,20 +129,25 @@ def test_oracle_plays_a_shortest_path_every_episode_and_learns_nothing():
     from envs.minigrid import MiniGridAdapter
     from experiments.jobs.nav_run import is_horde, make_policy
 
-    r = run("MiniGrid-Empty-Random-5x5-v0", "envs.minigrid:MiniGridAdapter", "oracle", 600, 3,
-            eval_episodes=5)
-    e = r.episodes.arrays()
-    assert e["success"].all() and len(r.evaluation) == 5 and r.evaluation.arrays()["success"].all()
-    # the same episodes replayed: each one's length is the planner's from its start
-    env = gym.make("MiniGrid-Empty-Random-5x5-v0")
-    env.reset(seed=3)
-    for length in e["length"]:
-        plan = MiniGridAdapter(env).shortest_path()
-        assert len(plan) == length
-        for a in plan:
-            env.step(a)
-        env.reset()
-    assert np.allclose(e["return"], 1 - 0.9 * e["length"] / 100)
+    from experiments.jobs.nav_run import EVAL_SEED_OFFSET
+
+    for env_id, steps in (("MiniGrid-Empty-Random-5x5-v0", 600), ("MiniGrid-FourRooms-v0", 400)):
+        r = run(env_id, "envs.minigrid:MiniGridAdapter", "oracle", steps, 3, eval_episodes=8)
+        e, ev = r.episodes.arrays(), r.evaluation.arrays()
+        assert e["success"].all() and len(r.evaluation) == 8 and ev["success"].all()
+        # the same episodes replayed, training's and the evaluation's (its own env and seed):
+        # each one's length is the planner's from its start
+        for seed, lengths in ((3, e["length"]), (3 + EVAL_SEED_OFFSET, ev["length"])):
+            env = gym.make(env_id)
+            env.reset(seed=seed)
+            for length in lengths:
+                plan = MiniGridAdapter(env).shortest_path()
+                assert len(plan) == length, (env_id, seed)
+                for a in plan:
+                    env.step(a)
+                env.reset()
+        max_steps = gym.make(env_id).unwrapped.max_steps
+        assert np.allclose(e["return"], 1 - 0.9 * e["length"] / max_steps)
     assert not is_horde("oracle")
 
     class Blind:
