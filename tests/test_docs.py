@@ -106,3 +106,35 @@ def test_the_kept_sb3_run_files_give_the_numbers_the_docs_quote():
     assert row in (ROOT / "docs" / "baselines.md").read_text(encoding="utf-8"), row
     assert f"{m:.1f} [{lo:.1f}, {hi:.1f}], 20 runs" in (ROOT / "README.md").read_text(
         encoding="utf-8")
+
+
+def test_the_kept_minigrid_run_files_give_the_numbers_environments_md_quotes():
+    """docs/data/minigrid/ holds the run files of environments.md's MiniGrid tables (PPO runs do
+    not repeat across machines, so the files are the record): its headline numbers are theirs."""
+    import numpy as np
+
+    from experiments.analysis.stats import diff_ci, mean_ci
+    from experiments.episodes import load_agent_episodes, steps_to_success, window_rates
+
+    data = ROOT / "docs" / "data" / "minigrid"
+    text = (ROOT / "docs" / "environments.md").read_text(encoding="utf-8")
+
+    def ci(x):
+        return "%.3f [%.3f, %.3f]" % mean_ci(x)
+
+    def runs(d, agent):
+        got, missing = load_agent_episodes(data / d, agent)
+        assert len(got) == 5 and not missing, (d, agent)
+        return got
+
+    e5 = {a: runs("minigrid-empty5", a) for a in ("N5h4", "random", "oracle", "ppo", "ppo-full")}
+    last_return = [window_rates(r)[1][-1] for r in e5["ppo"]]
+    assert f"is {ci(last_return)} against RL Zoo's 0.968" in text
+    greedy = {a: [float(np.mean(r["eval_return"])) for r in rs] for a, rs in e5.items()}
+    assert ci(greedy["ppo"]) in text and ci(greedy["N5h4"]) in text
+    assert ("%.3f [%.3f, %.3f]" % diff_ci(greedy["N5h4"], greedy["ppo"])).replace("-", "−") in text
+    e16 = runs("minigrid-empty16-100k", "ppo")
+    reached = [steps_to_success(r, 0.95) for r in e16]
+    assert [t for t, ok in reached] == [10_000, 20_000, 20_000, 80_000, 100_000]
+    assert [ok for t, ok in reached] == [True, True, True, True, False]
+    assert "| 10,000, 20,000, 20,000, 80,000, never |" in text
