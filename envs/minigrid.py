@@ -32,7 +32,6 @@ board, against which a learner's return is read (experiments.jobs.nav_run).
 from __future__ import annotations
 
 import math
-
 from collections import deque
 
 from horde.observation import BODY_HEADING, EOI_ENDED, EOI_KIND
@@ -41,8 +40,6 @@ HEADING_OF_DIR = tuple(d * math.pi / 2 for d in range(4))
 """MiniGrid's agent_dir (0 east, 1 south, 2 west, 3 north) as a heading angle in radians."""
 ACTIONS = (0, 1, 2)
 ACTION_NAMES = ("left", "right", "forward")
-STEP_OF_DIR = ((1, 0), (0, 1), (-1, 0), (0, -1))
-"""The square one step forward, (d col, d row), per agent_dir (MiniGrid's DIR_TO_VEC)."""
 
 
 class MiniGridAdapter:
@@ -108,6 +105,8 @@ class MiniGridAdapter:
         breadth-first search over (square, direction) with the actions tried in that order
         (so the plan is a function of the state alone); ValueError if the goal cannot be
         reached. Read from ``env.unwrapped`` (privileged: a controller that knows the board)."""
+        from minigrid.core.constants import DIR_TO_VEC  # the square ahead, per agent_dir
+
         goal = self.find_goal()
         col, row = (int(v) for v in self.unwrapped.agent_pos)
         start = (col, row, int(self.unwrapped.agent_dir))
@@ -118,7 +117,7 @@ class MiniGridAdapter:
             c, r, d = state
             for a in ACTIONS:
                 if a == 2:
-                    nc, nr = c + STEP_OF_DIR[d][0], r + STEP_OF_DIR[d][1]
+                    nc, nr = c + int(DIR_TO_VEC[d][0]), r + int(DIR_TO_VEC[d][1])
                     if not self.enterable(nc, nr):
                         continue
                     nxt = (nc, nr, d)
