@@ -47,6 +47,13 @@ def agent_path(out: str | Path, agent: str, run: int) -> Path:
     return Path(out) / agent / f"run_{run}.agent.npz"
 
 
+def snapshot_path(out: str | Path, agent: str, run: int) -> Path:
+    """``OUT/<agent>/run_<i>.snapshot.pkl``: a long run's state part way (a PPO run's, written
+    every few minutes while it learns and removed once its run file is written), from which
+    the run resumes bit for bit after a crash or a stop."""
+    return Path(out) / agent / f"run_{run}.snapshot.pkl"
+
+
 def create_temp(directory: str | Path, prefix: str, suffix: str) -> tuple[int, Path]:
     """Create a new file ``directory/<prefix><random><suffix>``; return its open fd and path.
 
@@ -75,6 +82,7 @@ def atomic_path(final: str | Path, suffix: str = ".npz") -> Iterator[Path]:
     final = Path(final)
     final.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_path = create_temp(final.parent, f".{final.name}.", ".tmp" + suffix)
+    os.close(fd)  # the writer opens the path itself
     try:
         yield tmp_path
         os.replace(tmp_path, final)
@@ -409,7 +417,7 @@ def manifest_config(out: str | Path) -> ExperimentConfig:
     return from_dict({k: v for k, v in cfg.items() if k in ExperimentConfig.__dataclass_fields__})
 
 
-__all__ = ["run_path", "agent_path", "create_temp", "atomic_path", "write_run", "load_run", "run_complete",
+__all__ = ["run_path", "agent_path", "snapshot_path", "create_temp", "atomic_path", "write_run", "load_run", "run_complete",
            "list_runs", "count_runs", "list_agents", "load_agent", "check_identity", "check_out_dir",
            "check_out_file", "require_dir", "code_version", "read_manifest", "prepare_dir",
            "remove_stale_temps",

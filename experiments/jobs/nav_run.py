@@ -242,8 +242,11 @@ def _execute(task, i: int, seed: int, out_dir, checkpoint: bool = False) -> dict
         if agent in SB3_VIEWS:
             from experiments.jobs import nav_sb3
 
+            # an hour or more per 1,000,000 steps: a snapshot every few minutes, resumed from
+            # if a crash or a stop left one (bit for bit the uninterrupted run)
             result = nav_sb3.run(cfg.env, SB3_VIEWS[agent], cfg.steps, seed,
-                                 eval_episodes=cfg.eval_episodes)
+                                 eval_episodes=cfg.eval_episodes,
+                                 snapshot=store.snapshot_path(out_dir, agent, i))
         else:
             result = run(cfg.env, cfg.adapter, agent, cfg.steps, seed, cfg.eval_episodes,
                          keep_agent=save)
@@ -254,6 +257,7 @@ def _execute(task, i: int, seed: int, out_dir, checkpoint: bool = False) -> dict
             # file on disk means its checkpoint is there too
             ckpt.save(result.agent.agent, store.agent_path(out_dir, agent, i), overwrite=True)
         write_episodes(out_dir, agent, i, result, seed)
+    store.snapshot_path(out_dir, agent, i).unlink(missing_ok=True)  # the run file holds it all
     return {"agent": agent, "run": i}
 
 

@@ -33,11 +33,26 @@ Budgets count environment steps over all 8 copies; learning stops after exactly
 ``steps`` of them (a multiple of 8). Seeds follow experiments.jobs.sb3: SB3's seed is
 one draw from ``horde.agents.agent_generator(seed)``; copy i of the env is reset with
 ``seed + i`` (SB3's rule); the evaluation env with ``seed + 1000``. torch runs one thread.
+
+**Snapshots.** A 1,000,000-step run takes an hour or more of CPU, so with ``snapshot=PATH``
+the run writes its whole state to PATH (atomically) between two rollouts, at most every
+``snapshot_seconds`` of wall time: the policy's and the optimiser's tensors, the
+normalisation statistics, the 8 env copies (each MiniGrid env pickled with its generator),
+SB3's last observations, the random states of torch, numpy and Python, and the episodes
+recorded so far. Given a PATH that exists, the run resumes from it instead of starting,
+and ends bit for bit where the uninterrupted run ends (same episodes, same evaluation):
+between two rollouts SB3's learning holds no other state (the rollout buffer is refilled,
+the schedules are constant). The snapshot names the run (env, view, budget, seed,
+hyper-parameters, the SB3 and torch versions); one of another run is refused. It is a
+pickle: load only your own.
 """
 from __future__ import annotations
 
+import pickle
+import random
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -45,6 +60,8 @@ from experiments.episodes import EpisodeLog, EpisodicResult
 
 VIEWS = ("flat", "full")
 EVAL_SEED_OFFSET = 1000
+SNAPSHOT_SECONDS = 300.0
+"""Wall time between two snapshots of a run given ``snapshot=`` (see the module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -116,8 +133,13 @@ def _recorder_class():
 
 
 def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
-        eval_episodes: int = 100) -> EpisodicResult:
-    """One run of PPO learning ``env_id`` for ``steps`` environment steps; see the module docstring."""
+        eval_episodes: int = 100, snapshot: str | Path | None = None,
+        snapshot_seconds: float = SNAPSHOT_SECONDS) -> EpisodicResult:
+    """One run of PPO learning ``env_id`` for ``steps`` environment steps; see the module docstring.
+
+    ``snapshot``: a file to write the run's state to every ``snapshot_seconds`` and, if it
+    exists, to resume from (the result is the uninterrupted run's, bit for bit). The caller
+    removes it once the result is stored."""
     from experiments.jobs.sb3 import require_sb3, sb3_seed
 
     hp = hp or zoo_ppo(env_id)
@@ -128,6 +150,9 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
                          "over all environment copies)")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be an int >= 0, got {seed!r}")
+    if isinstance(snapshot_seconds, bool) or not isinstance(snapshot_seconds, (int, float)) \
+            or not snapshot_seconds >= 0:
+        raise ValueError(f"snapshot_seconds must be a number >= 0, got {snapshot_seconds!r}")
     sb3, torch = require_sb3()
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -144,10 +169,6 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
         copies.append(rec)
         return rec
 
-    class StopAfter(BaseCallback):
-        def _on_step(self) -> bool:
-            return self.num_timesteps < steps
-
     c0, t0 = time.process_time(), time.perf_counter()
     venv = DummyVecEnv([factory] * hp.n_envs)
     if hp.normalize:
@@ -157,8 +178,30 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
                     ent_coef=hp.ent_coef, learning_rate=hp.learning_rate, clip_range=hp.clip_range,
                     seed=sb3_seed(seed), device="cpu", verbose=0)
     venv.seed(seed)  # copy i: seed + i, at the first reset
-    model.learn(total_timesteps=steps, callback=StopAfter())
-    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+    key = {"env": env_id, "view": view, "steps": steps, "seed": seed, "hp": asdict(hp),
+           "stable_baselines3": sb3.__version__, "torch": torch.__version__}
+    snap = _Snapshot(Path(snapshot), key, model, venv if hp.normalize else None, copies, log,
+                     clock, torch) if snapshot is not None else None
+    before = snap.resume() if snap is not None and snap.path.is_file() else (0.0, 0.0)
+
+    class Learning(BaseCallback):
+        """Stop after exactly ``steps``; between rollouts, a snapshot when one is due."""
+
+        def _on_rollout_start(self) -> None:
+            now = time.perf_counter()
+            if snap is not None and now - snap.last >= snapshot_seconds and 0 < self.num_timesteps:
+                snap.write(before[0] + now - t0, before[1] + time.process_time() - c0)
+                snap.last = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            return self.num_timesteps < steps
+
+    if snap is not None:
+        snap.last = time.perf_counter()
+    done = model.num_timesteps
+    model.learn(total_timesteps=steps - done, callback=Learning(), reset_num_timesteps=done == 0)
+    seconds = before[0] + time.perf_counter() - t0
+    cpu = before[1] + time.process_time() - c0
     if clock[0] != steps:
         raise RuntimeError(f"PPO played {clock[0]} steps, expected {steps}")
     tail = sum(c.len for c in copies)
@@ -169,6 +212,73 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
     venv.close()
     return EpisodicResult(steps=steps, episodes=log, tail=tail, seconds=seconds, cpu_seconds=cpu,
                           evaluation=evaluation)
+
+
+class _Snapshot:
+    """A PPO run's state between two rollouts, written to and read from one file (see the module
+    docstring): what SB3's learning and our recording carry from one rollout to the next."""
+
+    MODEL_FIELDS = ("num_timesteps", "_n_updates", "_episode_num", "_last_obs",
+                    "_last_episode_starts", "_last_original_obs", "_current_progress_remaining")
+    NORM_FIELDS = ("obs_rms", "ret_rms", "returns", "old_obs", "old_reward")
+
+    def __init__(self, path: Path, key: dict, model, normalizer, copies: list, log: EpisodeLog,
+                 clock: list, torch):
+        self.path, self.key, self.model, self.normalizer = path, key, model, normalizer
+        self.copies, self.log, self.clock, self.torch = copies, log, clock, torch
+        self.last = 0.0
+
+    def write(self, seconds: float, cpu_seconds: float) -> None:
+        from experiments import store
+
+        m, torch = self.model, self.torch
+        state = {
+            "key": self.key, "seconds": seconds, "cpu_seconds": cpu_seconds,
+            "model": {f: getattr(m, f) for f in self.MODEL_FIELDS},
+            "policy": m.policy.state_dict(), "optimizer": m.policy.optimizer.state_dict(),
+            "normalizer": None if self.normalizer is None else
+            {f: getattr(self.normalizer, f, None) for f in self.NORM_FIELDS},
+            # the copies below the recorder (whose class is local to run): env, return, length
+            "copies": [(c.env.env, c.ret, c.len) for c in self.copies],
+            "log": self.log, "clock": self.clock[0],
+            "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(),
+                    "python": random.getstate()},
+        }
+        with store.atomic_path(self.path, suffix=".pkl") as tmp:
+            with open(tmp, "wb") as f:
+                pickle.dump(state, f, protocol=pickle.HIGHEST_PROTOCOL)
+
+    def resume(self) -> tuple[float, float]:
+        """Put the state of the file into this run's model, envs and log; the (wall, CPU)
+        seconds the run had spent when it was written."""
+        try:
+            with open(self.path, "rb") as f:
+                state = pickle.load(f)
+        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as e:
+            raise ValueError(f"{self.path}: not a readable PPO snapshot ({e}); delete it to start "
+                             "the run afresh") from e
+        if not isinstance(state, dict) or state.get("key") != self.key:
+            old = state.get("key") if isinstance(state, dict) else type(state).__name__
+            raise ValueError(f"{self.path}: a snapshot of another run ({old}), not of this one "
+                             f"({self.key}); delete it to start this run afresh")
+        m = self.model
+        for f, v in state["model"].items():
+            setattr(m, f, v)
+        m.policy.load_state_dict(state["policy"])
+        m.policy.optimizer.load_state_dict(state["optimizer"])
+        if self.normalizer is not None:
+            for f, v in state["normalizer"].items():
+                setattr(self.normalizer, f, v)
+        for c, (env, ret, length) in zip(self.copies, state["copies"], strict=True):
+            c.env.env, c.ret, c.len = env, ret, length
+        saved = state["log"]
+        self.log.end, self.log.ret = saved.end, saved.ret
+        self.log.length, self.log.success = saved.length, saved.success
+        self.clock[0] = state["clock"]
+        self.torch.set_rng_state(state["rng"]["torch"])
+        np.random.set_state(state["rng"]["numpy"])
+        random.setstate(state["rng"]["python"])
+        return float(state["seconds"]), float(state["cpu_seconds"])
 
 
 def evaluate(model, normalizer, env_id: str, view: str, seed: int, episodes: int) -> EpisodeLog:

@@ -110,3 +110,49 @@ def test_ppo_learns_from_the_normalised_observations_it_acted_on(monkeypatch):
     b = seen[0]
     assert b.dtype == np.float32
     assert b.min() < 0 and b.max() <= 10.0 and b.min() >= -10.0
+
+
+def _digest(r):
+    """Everything a PPO run's file would hold of its learning: the episodes and the evaluation."""
+    return ([v.tolist() for v in r.episodes.arrays().values()]
+            + [v.tolist() for v in r.evaluation.arrays().values()] + [r.tail])
+
+
+def test_a_ppo_run_stopped_part_way_resumes_from_its_snapshot_bit_for_bit(monkeypatch, tmp_path):
+    """A run killed between two rollouts (here: in its third update) and started again with
+    the same snapshot file ends exactly as the uninterrupted run; writing snapshots changes
+    nothing; a snapshot of another run is refused."""
+    pytest.importorskip("stable_baselines3", reason=SB3_REASON)
+    import stable_baselines3 as sb3
+
+    from experiments.jobs.nav_sb3 import run
+
+    env, steps = "MiniGrid-Empty-Random-5x5-v0", 4096  # 4 rollouts of 8 x 128 steps
+    ref = run(env, "full", steps, seed=4, eval_episodes=5)
+    snap = tmp_path / "run_0.snapshot.pkl"
+    assert _digest(run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap,
+                       snapshot_seconds=0)) == _digest(ref)
+    snap.unlink()
+
+    train, calls = sb3.PPO.train, []
+
+    def dies_in_its_third_update(self):
+        calls.append(self.num_timesteps)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return train(self)
+
+    monkeypatch.setattr(sb3.PPO, "train", dies_in_its_third_update)
+    with pytest.raises(KeyboardInterrupt):
+        run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap, snapshot_seconds=0)
+    assert snap.is_file()  # written before the third rollout, after the second update
+    monkeypatch.setattr(sb3.PPO, "train", train)
+    resumed = run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap, snapshot_seconds=0)
+    assert _digest(resumed) == _digest(ref) and len(ref.episodes) > 10
+    with pytest.raises(ValueError, match="snapshot of another run"):
+        run(env, "flat", steps, seed=4, eval_episodes=5, snapshot=snap)
+    snap.write_bytes(b"not a pickle")
+    with pytest.raises(ValueError, match="not a readable PPO snapshot"):
+        run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap)
+    with pytest.raises(ValueError, match="snapshot_seconds"):
+        run(env, "full", steps, seed=4, snapshot=snap, snapshot_seconds=-1)

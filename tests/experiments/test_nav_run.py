@@ -120,6 +120,7 @@ def test_ppo_agents_run_through_the_preset(ray_session, tmp_path):
         # the run file is nav_sb3's run with the run's seed (the view the agent names)
         r = nav_sb3.run("MiniGrid-Empty-Random-5x5-v0", view, 1024, d["seed"], eval_episodes=20)
         assert np.array_equal(np.asarray(r.episodes.end), d["episode_end"])
+        assert not (out / agent / "run_0.snapshot.pkl").exists()  # removed with the run file
 
 
 def test_oracle_plays_a_shortest_path_every_episode_and_learns_nothing():
