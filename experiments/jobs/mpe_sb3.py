@@ -133,14 +133,15 @@ def run(env_name: str, steps: int, seed: int, *, max_cycles: int = 25,
         eval_episodes: int = 0) -> EpisodicResult:
     """One PPO run of ``steps`` world steps on the mpe2 env ``env_name`` (module docstring)."""
     from experiments.jobs.mpe_run import make_env
-    from experiments.jobs.sb3 import require_sb3, sb3_seed
+    from experiments.jobs.sb3 import require_sb3, sb3_seed, without_log_files
 
     sb3, torch = require_sb3()
     torch.set_num_threads(1)
     env = make_env(env_name, max_cycles)
     log = EpisodeLog()
     vec = make_vec_env(env, int(seed), log)
-    model = sb3.PPO("MlpPolicy", vec, seed=sb3_seed(int(seed)), verbose=0, device="cpu")
+    model = without_log_files(sb3.PPO("MlpPolicy", vec, seed=sb3_seed(int(seed)), verbose=0,
+                                      device="cpu"))
     n = vec.num_envs
     c0, t0 = time.process_time(), time.perf_counter()
     model.learn(total_timesteps=int(steps) * n)

@@ -140,7 +140,7 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
     ``snapshot``: a file to write the run's state to every ``snapshot_seconds`` and, if it
     exists, to resume from (the result is the uninterrupted run's, bit for bit). The caller
     removes it once the result is stored."""
-    from experiments.jobs.sb3 import require_sb3, sb3_seed
+    from experiments.jobs.sb3 import require_sb3, sb3_seed, without_log_files
 
     hp = hp or zoo_ppo(env_id)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
@@ -173,10 +173,11 @@ def run(env_id: str, view: str, steps: int, seed: int, hp: ZooPPO | None = None,
     venv = DummyVecEnv([factory] * hp.n_envs)
     if hp.normalize:
         venv = VecNormalize(venv, gamma=hp.gamma)
-    model = sb3.PPO("MlpPolicy", venv, n_steps=hp.n_steps, batch_size=hp.batch_size,
-                    n_epochs=hp.n_epochs, gae_lambda=hp.gae_lambda, gamma=hp.gamma,
-                    ent_coef=hp.ent_coef, learning_rate=hp.learning_rate, clip_range=hp.clip_range,
-                    seed=sb3_seed(seed), device="cpu", verbose=0)
+    model = without_log_files(sb3.PPO(
+        "MlpPolicy", venv, n_steps=hp.n_steps, batch_size=hp.batch_size, n_epochs=hp.n_epochs,
+        gae_lambda=hp.gae_lambda, gamma=hp.gamma, ent_coef=hp.ent_coef,
+        learning_rate=hp.learning_rate, clip_range=hp.clip_range, seed=sb3_seed(seed),
+        device="cpu", verbose=0))
     venv.seed(seed)  # copy i: seed + i, at the first reset
     key = {"env": env_id, "view": view, "steps": steps, "seed": seed, "hp": asdict(hp),
            "stable_baselines3": sb3.__version__, "torch": torch.__version__}

@@ -52,6 +52,17 @@ def require_sb3():
     return stable_baselines3, torch
 
 
+def without_log_files(model):
+    """``model`` with SB3's logger recording to nowhere, returned. SB3's own logger (what
+    ``learn`` configures at ``verbose=0``) makes an empty directory ``<tempdir>/SB3-<date and
+    time>`` for every run, which a cluster node's /tmp collects by the thousand; the logger only
+    records numbers, so learning is unchanged."""
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
+
+
 def observation_scaling(params: GameParams) -> tuple[np.ndarray, np.ndarray]:
     """(offset, scale) with scaled = (obs − offset) / scale, both float64[4 + 3C]; see the module docstring."""
     ex, ey = params.extent
@@ -126,17 +137,17 @@ def build_model(agent: str, hp: DQNParams | PPOParams, env, seed: int):
     common = dict(learning_rate=lr, gamma=hp.gamma, max_grad_norm=hp.max_grad_norm,
                   policy_kwargs=policy_kwargs, seed=seed, device="cpu", verbose=0)
     if agent == "dqn":
-        return sb3.DQN("MlpPolicy", env, buffer_size=hp.buffer_size, learning_starts=hp.learning_starts,
+        return without_log_files(sb3.DQN("MlpPolicy", env, buffer_size=hp.buffer_size, learning_starts=hp.learning_starts,
                        batch_size=hp.batch_size, tau=hp.tau, train_freq=hp.train_freq,
                        gradient_steps=hp.gradient_steps, target_update_interval=hp.target_update_interval,
                        exploration_fraction=hp.exploration_fraction,
                        exploration_initial_eps=hp.exploration_initial_eps,
-                       exploration_final_eps=hp.exploration_final_eps, **common)
+                       exploration_final_eps=hp.exploration_final_eps, **common))
     if agent == "ppo":
         clip = _linear(hp.clip_range) if hp.linear_schedule else hp.clip_range
-        return sb3.PPO("MlpPolicy", env, n_steps=hp.n_steps, batch_size=hp.batch_size, n_epochs=hp.n_epochs,
+        return without_log_files(sb3.PPO("MlpPolicy", env, n_steps=hp.n_steps, batch_size=hp.batch_size, n_epochs=hp.n_epochs,
                        gae_lambda=hp.gae_lambda, clip_range=clip, ent_coef=hp.ent_coef, vf_coef=hp.vf_coef,
-                       **common)
+                       **common))
     raise ValueError(f"agent {agent!r}: the SB3 baselines are 'dqn' and 'ppo'")
 
 

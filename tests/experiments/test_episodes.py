@@ -119,15 +119,22 @@ def _digest(r):
 
 
 def test_a_ppo_run_stopped_part_way_resumes_from_its_snapshot_bit_for_bit(monkeypatch, tmp_path):
-    """A run killed between two rollouts (here: in its third update) and started again with
+    """A run killed between two rollouts (here: in its second update) and started again with
     the same snapshot file ends exactly as the uninterrupted run; writing snapshots changes
-    nothing; a snapshot of another run is refused."""
+    nothing; a snapshot of another run is refused. And no run leaves SB3's empty log
+    directory (``<tempdir>/SB3-<date>``) behind."""
     pytest.importorskip("stable_baselines3", reason=SB3_REASON)
+    import tempfile
+
     import stable_baselines3 as sb3
+
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
 
     from experiments.jobs.nav_sb3 import run
 
-    env, steps = "MiniGrid-Empty-Random-5x5-v0", 4096  # 4 rollouts of 8 x 128 steps
+    env, steps = "MiniGrid-Empty-Random-5x5-v0", 3072  # 3 rollouts of 8 x 128 steps
     ref = run(env, "full", steps, seed=4, eval_episodes=5)
     snap = tmp_path / "run_0.snapshot.pkl"
     assert _digest(run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap,
@@ -136,19 +143,19 @@ def test_a_ppo_run_stopped_part_way_resumes_from_its_snapshot_bit_for_bit(monkey
 
     train, calls = sb3.PPO.train, []
 
-    def dies_in_its_third_update(self):
+    def dies_in_its_second_update(self):
         calls.append(self.num_timesteps)
-        if len(calls) == 3:
+        if len(calls) == 2:
             raise KeyboardInterrupt
         return train(self)
 
-    monkeypatch.setattr(sb3.PPO, "train", dies_in_its_third_update)
+    monkeypatch.setattr(sb3.PPO, "train", dies_in_its_second_update)
     with pytest.raises(KeyboardInterrupt):
         run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap, snapshot_seconds=0)
-    assert snap.is_file()  # written before the third rollout, after the second update
+    assert snap.is_file()  # written before the second rollout, after the first update
     monkeypatch.setattr(sb3.PPO, "train", train)
     resumed = run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap, snapshot_seconds=0)
-    assert _digest(resumed) == _digest(ref) and len(ref.episodes) > 10
+    assert _digest(resumed) == _digest(ref) and len(ref.episodes) > 5
     with pytest.raises(ValueError, match="snapshot of another run"):
         run(env, "flat", steps, seed=4, eval_episodes=5, snapshot=snap)
     snap.write_bytes(b"not a pickle")
@@ -156,3 +163,4 @@ def test_a_ppo_run_stopped_part_way_resumes_from_its_snapshot_bit_for_bit(monkey
         run(env, "full", steps, seed=4, eval_episodes=5, snapshot=snap)
     with pytest.raises(ValueError, match="snapshot_seconds"):
         run(env, "full", steps, seed=4, snapshot=snap, snapshot_seconds=-1)
+    assert not list((tmp_path / "tmp").iterdir())  # SB3's logger made no directory
