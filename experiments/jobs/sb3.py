@@ -137,18 +137,20 @@ def build_model(agent: str, hp: DQNParams | PPOParams, env, seed: int):
     common = dict(learning_rate=lr, gamma=hp.gamma, max_grad_norm=hp.max_grad_norm,
                   policy_kwargs=policy_kwargs, seed=seed, device="cpu", verbose=0)
     if agent == "dqn":
-        return without_log_files(sb3.DQN("MlpPolicy", env, buffer_size=hp.buffer_size, learning_starts=hp.learning_starts,
-                       batch_size=hp.batch_size, tau=hp.tau, train_freq=hp.train_freq,
-                       gradient_steps=hp.gradient_steps, target_update_interval=hp.target_update_interval,
-                       exploration_fraction=hp.exploration_fraction,
-                       exploration_initial_eps=hp.exploration_initial_eps,
-                       exploration_final_eps=hp.exploration_final_eps, **common))
-    if agent == "ppo":
+        model = sb3.DQN("MlpPolicy", env, buffer_size=hp.buffer_size, learning_starts=hp.learning_starts,
+                        batch_size=hp.batch_size, tau=hp.tau, train_freq=hp.train_freq,
+                        gradient_steps=hp.gradient_steps, target_update_interval=hp.target_update_interval,
+                        exploration_fraction=hp.exploration_fraction,
+                        exploration_initial_eps=hp.exploration_initial_eps,
+                        exploration_final_eps=hp.exploration_final_eps, **common)
+    elif agent == "ppo":
         clip = _linear(hp.clip_range) if hp.linear_schedule else hp.clip_range
-        return without_log_files(sb3.PPO("MlpPolicy", env, n_steps=hp.n_steps, batch_size=hp.batch_size, n_epochs=hp.n_epochs,
-                       gae_lambda=hp.gae_lambda, clip_range=clip, ent_coef=hp.ent_coef, vf_coef=hp.vf_coef,
-                       **common))
-    raise ValueError(f"agent {agent!r}: the SB3 baselines are 'dqn' and 'ppo'")
+        model = sb3.PPO("MlpPolicy", env, n_steps=hp.n_steps, batch_size=hp.batch_size, n_epochs=hp.n_epochs,
+                        gae_lambda=hp.gae_lambda, clip_range=clip, ent_coef=hp.ent_coef, vf_coef=hp.vf_coef,
+                        **common)
+    else:
+        raise ValueError(f"agent {agent!r}: the SB3 baselines are 'dqn' and 'ppo'")
+    return without_log_files(model)
 
 
 def run(game_params: GameParams, agent: str, hp: DQNParams | PPOParams, steps: int, seed: int):
