@@ -42,6 +42,9 @@ class Layout:
     start_dir: int
     episode: int = 0
     """Which episode of the env reset with ``seed`` (0: the first, after the seeded reset)."""
+    moves: int | None = None
+    """The fewest of the adapter's actions from the start onto the goal (the length of the
+    ceiling's plan, ``MiniGridAdapter.shortest_path``), when asked for; else None."""
 
 
 def layout(env_id: str, seed: int) -> Layout:
@@ -63,12 +66,13 @@ def layout(env_id: str, seed: int) -> Layout:
     return out
 
 
-def episode_layouts(env_id: str, seed: int, episodes: int) -> list[Layout]:
+def episode_layouts(env_id: str, seed: int, episodes: int, moves: bool = False) -> list[Layout]:
     """The layouts of the first ``episodes`` episodes of an env reset with ``seed`` once and then
     without a seed, as every run of experiments.jobs.nav_run does (training: the run's seed;
     evaluation: seed + 1000). MiniGrid draws a layout at reset only (turns and moves draw
     nothing), so the sequence is the seed's, whatever the agent did: episode k of a run file
-    played layout k."""
+    played layout k. ``moves``: also plan each layout's shortest path (``Layout.moves``; a
+    breadth-first search per episode, about 2 ms on FourRooms)."""
     from envs.minigrid import MiniGridAdapter
     from experiments.jobs.nav_run import make_env
 
@@ -83,8 +87,32 @@ def episode_layouts(env_id: str, seed: int, episodes: int) -> list[Layout]:
             if cell is not None and cell.type == "wall":
                 wall[i // u.width, i % u.width] = True
         col, row = (int(v) for v in u.agent_pos)
-        out.append(Layout(env_id, int(seed), wall, ad.find_goal(), (col, row), int(u.agent_dir), k))
+        out.append(Layout(env_id, int(seed), wall, ad.find_goal(), (col, row), int(u.agent_dir), k,
+                          len(ad.shortest_path()) if moves else None))
     env.close()
+    return out
+
+
+def copy_episode_layouts(env_id: str, seed: int, episode_end, copies: int,
+                         moves: bool = False) -> list[Layout]:
+    """The layouts of a run's episodes, aligned with its ``episode_end``, when the run stepped
+    ``copies`` copies of the env in turn: Stable-Baselines3's ``DummyVecEnv``, as the PPO runs
+    of experiments.jobs.nav_sb3 do with 8 (``ZooPPO.n_envs``). Copy i is reset with ``seed + i``
+    once and then without a seed, and one clock counts every step of every copy, copy 0's first
+    in each round, so the episode that ended at step ``e`` was played by copy ``(e - 1) %
+    copies``, and it was that copy's next episode. ``copies=1`` gives :func:`episode_layouts`."""
+    if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)) or copies < 1:
+        raise ValueError(f"copies={copies!r}: the number of env copies, an int >= 1")
+    ends = np.asarray(episode_end, dtype=np.int64)
+    if ends.size and (ends[0] < 1 or np.any(np.diff(ends) <= 0)):
+        raise ValueError("episode_end: the steps the episodes ended at, >= 1 and increasing "
+                         f"(got {ends[:5].tolist()}...)")
+    which = (ends - 1) % int(copies)
+    out: list[Layout | None] = [None] * len(ends)
+    for i in range(int(copies)):
+        idx = np.flatnonzero(which == i)
+        for j, lay in zip(idx, episode_layouts(env_id, int(seed) + i, len(idx), moves)):
+            out[j] = lay
     return out
 
 

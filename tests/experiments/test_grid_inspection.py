@@ -105,6 +105,104 @@ def test_episode_layouts_are_the_layouts_a_run_played():
     assert gi.room(lays[0], (9, 4)) is None
 
 
+def _copies_in_turn(env_id, seed, copies, steps, capture):
+    """Step ``copies`` copies of the env in turn with random actions, one clock for all (copy 0
+    first in each round), copy i reset with seed + i once; per ended episode (end step, what
+    ``capture(adapter)`` read at its reset), in the order they ended."""
+    from envs.minigrid import MiniGridAdapter
+    from experiments.jobs.nav_run import make_env
+
+    envs = [make_env(env_id) for _ in range(copies)]
+    ads = [MiniGridAdapter(e) for e in envs]
+    met = []
+    for i, e in enumerate(envs):
+        e.reset(seed=seed + i)
+    at_reset = [capture(ad) for ad in ads]
+    rng, clock = np.random.default_rng(1), 0
+    while clock < steps:
+        for i, e in enumerate(envs):
+            _, _, term, trunc, _ = e.step(int(rng.integers(3)))
+            clock += 1
+            if term or trunc:
+                met.append((clock, at_reset[i]))
+                e.reset()
+                at_reset[i] = capture(ads[i])
+    return met
+
+
+def test_copy_episode_layouts_are_the_layouts_copies_stepped_in_turn_played():
+    """A run over copies (PPO's 8): the episode ending at step e was copy (e - 1) % copies's."""
+    def capture(ad):
+        return ad.find_goal(), tuple(int(v) for v in ad.unwrapped.agent_pos)
+
+    met = _copies_in_turn("MiniGrid-FourRooms-v0", 40, 3, 2400, capture)
+    ends = [e for e, _ in met]
+    lays = gi.copy_episode_layouts("MiniGrid-FourRooms-v0", 40, ends, 3)
+    assert len(met) > 20 and [(l.goal, l.start) for l in lays] == [m for _, m in met]
+    assert len({(e - 1) % 3 for e in ends}) == 3  # every copy ended episodes
+    wrong = gi.copy_episode_layouts("MiniGrid-FourRooms-v0", 40, ends, 1)
+    assert [(l.goal, l.start) for l in wrong] != [m for _, m in met]
+    one = gi.copy_episode_layouts("MiniGrid-FourRooms-v0", 40, ends[:5], 1)
+    assert [(l.goal, l.start) for l in one] == [
+        (l.goal, l.start) for l in gi.episode_layouts("MiniGrid-FourRooms-v0", 40, 5)]
+    for bad in (0, 2.0, True):
+        with pytest.raises(ValueError, match="copies"):
+            gi.copy_episode_layouts("MiniGrid-FourRooms-v0", 40, ends, bad)
+    with pytest.raises(ValueError, match="increasing"):
+        gi.copy_episode_layouts("MiniGrid-FourRooms-v0", 40, [5, 5], 2)
+
+
+def test_layout_moves_are_the_ceilings_episode_lengths():
+    """``moves=True``: each layout's shortest path, which the ceiling plays in every episode."""
+    r = run("MiniGrid-FourRooms-v0", "envs.minigrid:MiniGridAdapter", "oracle", 2000, 7)
+    lengths = r.episodes.arrays()["length"]
+    lays = gi.episode_layouts("MiniGrid-FourRooms-v0", 7, len(lengths), moves=True)
+    assert len(lengths) > 50 and [l.moves for l in lays] == lengths.tolist()
+    assert gi.episode_layouts("MiniGrid-FourRooms-v0", 7, 1)[0].moves is None
+
+
+def test_copy_episode_layouts_match_stable_baselines3_s_dummy_vec_env():
+    """The rule of copy_episode_layouts is DummyVecEnv's, seeded as nav_sb3 seeds PPO's copies."""
+    pytest.importorskip("stable_baselines3", reason="needs the baselines extra (Stable-Baselines3)")
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from experiments.episodes import EpisodeLog
+    from experiments.jobs import nav_sb3
+
+    log, clock, seen = EpisodeLog(), [0], []
+    recorder = nav_sb3._recorder_class()
+
+    def factory():
+        _, wrapped = nav_sb3.make_minigrid("MiniGrid-FourRooms-v0", "flat")
+        rec = recorder(wrapped, log, clock, 3000)
+        resets = []
+        seen.append(resets)
+        original = rec.reset
+
+        def reset(**kwargs):
+            out = original(**kwargs)
+            u = rec.unwrapped
+            resets.append((tuple(int(v) for v in u.agent_pos), int(u.agent_dir)))
+            return out
+        rec.reset = reset
+        return rec
+
+    venv = DummyVecEnv([factory] * 4)
+    venv.seed(11)
+    venv.reset()
+    rng = np.random.default_rng(2)
+    while clock[0] < 3000:
+        venv.step(rng.integers(3, size=4))
+    ends = log.arrays()["end"]
+    lays = gi.copy_episode_layouts("MiniGrid-FourRooms-v0", 11, ends, 4)
+    played, k = [], [0] * 4
+    for e in ends:
+        i = (int(e) - 1) % 4
+        played.append(seen[i][k[i]])
+        k[i] += 1
+    assert len(ends) > 20 and [(l.start, l.start_dir) for l in lays] == played
+
+
 def test_greedy_reach_follows_minigrid_motion():
     from horde.agents import NeoRLAgent
 
