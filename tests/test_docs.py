@@ -138,3 +138,47 @@ def test_the_kept_minigrid_run_files_give_the_numbers_environments_md_quotes():
     assert [t for t, ok in reached] == [10_000, 20_000, 20_000, 80_000, 100_000]
     assert [ok for t, ok in reached] == [True, True, True, True, False]
     assert "| 10,000, 20,000, 20,000, 80,000, never |" in text
+
+
+FOURROOMS_PPO_RUNS = 3
+"""PPO runs of FourRooms kept in docs/data/minigrid (a run is about 70 minutes of CPU here)."""
+
+
+def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verdict():
+    """FourRooms at the preset's 1,000,000 steps: the table's rows and the goal's verdict (RL
+    Zoo's 0.573, met only when the interval's lower end clears it) are those of the kept runs."""
+    import numpy as np
+
+    from experiments.analysis.stats import NOT_MET, diff_ci, goal_verdict, mean_ci
+    from experiments.episodes import load_agent_episodes, window_rates
+
+    data = ROOT / "docs" / "data" / "minigrid"
+    text = (ROOT / "docs" / "environments.md").read_text(encoding="utf-8")
+
+    def ci(x):
+        return ("%.3f [%.3f, %.3f]" % mean_ci(x)).replace("-", "−")
+
+    def runs(d, agent, n, steps):
+        got, missing = load_agent_episodes(data / d, agent)
+        assert len(got) == n and not missing, (d, agent, len(got))
+        assert all(int(r["steps"]) == steps for r in got), (d, agent)
+        return got
+
+    fr = {a: runs("minigrid-fourrooms", a, n, 1_000_000)
+          for a, n in (("N19h4", 5), ("random", 5), ("ppo", FOURROOMS_PPO_RUNS))}
+    fr["oracle"] = runs("minigrid-fourrooms-100k", "oracle", 5, 100_000)
+    order = ("N19h4", "random", "oracle", "ppo")
+    last = {a: [window_rates(r)[1][-1] for r in rs] for a, rs in fr.items()}
+    greedy = {a: [float(np.mean(r["eval_return"])) for r in rs] for a, rs in fr.items()}
+    assert "| mean return, last 10,000 steps | " + " | ".join(ci(last[a]) for a in order) + " |" \
+        in text
+    assert "| greedy evaluation: mean return | " + " | ".join(ci(greedy[a]) for a in order) \
+        + " |" in text
+    per100k = {a: [window_rates(r, 100_000)[1] for r in fr[a]] for a in ("N19h4", "random")}
+    gain = [w[-1] - w[0] for w in per100k["N19h4"]]
+    assert f"above that of the first by {ci(gain)} (paired over runs)" in text
+    m, lo, hi = mean_ci(greedy["N19h4"])
+    assert goal_verdict(lo, hi, 0.573) == NOT_MET
+    assert f"a greedy evaluation return of {m:.3f} [{lo:.3f}, {hi:.3f}]" in text
+    assert ("horde − ceiling: %.3f [%.3f, %.3f]" % diff_ci(greedy["N19h4"], greedy["oracle"])
+            ).replace("-", "−") in text
