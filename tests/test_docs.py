@@ -174,8 +174,8 @@ def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verd
         in text
     assert "| greedy evaluation: mean return | " + " | ".join(ci(greedy[a]) for a in order) \
         + " |" in text
-    per100k = {a: [window_rates(r, 100_000)[1] for r in fr[a]] for a in ("N19h4", "random")}
-    gain = [w[-1] - w[0] for w in per100k["N19h4"]]
+    per100k = [window_rates(r, 100_000)[1] for r in fr["N19h4"]]
+    gain = [w[-1] - w[0] for w in per100k]
     assert f"above that of the first by {ci(gain)} (paired over runs)" in text
     m, lo, hi = mean_ci(greedy["N19h4"])
     assert goal_verdict(lo, hi, 0.573) == NOT_MET

@@ -49,21 +49,7 @@ class Layout:
 
 def layout(env_id: str, seed: int) -> Layout:
     """The grid of ``env_id`` reset with ``seed`` (its walls, goal and start)."""
-    from envs.minigrid import MiniGridAdapter
-    from experiments.jobs.nav_run import make_env
-
-    env = make_env(env_id)
-    env.reset(seed=int(seed))
-    ad = MiniGridAdapter(env)
-    u = ad.unwrapped
-    wall = np.zeros((u.height, u.width), dtype=bool)
-    for i, cell in enumerate(u.grid.grid):
-        if cell is not None and cell.type == "wall":
-            wall[i // u.width, i % u.width] = True
-    col, row = (int(v) for v in u.agent_pos)
-    out = Layout(env_id, int(seed), wall, ad.find_goal(), (col, row), int(u.agent_dir))
-    env.close()
-    return out
+    return episode_layouts(env_id, seed, 1)[0]
 
 
 def episode_layouts(env_id: str, seed: int, episodes: int, moves: bool = False) -> list[Layout]:
