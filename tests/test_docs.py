@@ -140,8 +140,10 @@ def test_the_kept_minigrid_run_files_give_the_numbers_environments_md_quotes():
     assert "| 10,000, 20,000, 20,000, 80,000, never |" in text
 
 
-FOURROOMS_PPO_RUNS = 3
+FOURROOMS_PPO_RUNS = 4
 """PPO runs of FourRooms kept in docs/data/minigrid (a run is about 70 minutes of CPU here)."""
+FOURROOMS_PPO_FULL_RUNS = 3
+"""`ppo-full` runs of FourRooms kept there (about 80 minutes of CPU a run)."""
 
 
 def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verdict():
@@ -165,9 +167,10 @@ def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verd
         return got
 
     fr = {a: runs("minigrid-fourrooms", a, n, 1_000_000)
-          for a, n in (("N19h4", 5), ("random", 5), ("ppo", FOURROOMS_PPO_RUNS))}
+          for a, n in (("N19h4", 5), ("random", 5), ("ppo", FOURROOMS_PPO_RUNS),
+                       ("ppo-full", FOURROOMS_PPO_FULL_RUNS))}
     fr["oracle"] = runs("minigrid-fourrooms-100k", "oracle", 5, 100_000)
-    order = ("N19h4", "random", "oracle", "ppo")
+    order = ("N19h4", "random", "oracle", "ppo", "ppo-full")
     last = {a: [window_rates(r)[1][-1] for r in rs] for a, rs in fr.items()}
     greedy = {a: [float(np.mean(r["eval_return"])) for r in rs] for a, rs in fr.items()}
     assert "| mean return, last 10,000 steps | " + " | ".join(ci(last[a]) for a in order) + " |" \
@@ -182,3 +185,12 @@ def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verd
     assert f"a greedy evaluation return of {m:.3f} [{lo:.3f}, {hi:.3f}]" in text
     assert ("horde − ceiling: %.3f [%.3f, %.3f]" % diff_ci(greedy["N19h4"], greedy["oracle"])
             ).replace("-", "−") in text
+    # PPO's own verdict against RL Zoo's figure, and the comparison of equal information
+    flat = " ".join(text.split())  # the bullets' line breaks and indents as single spaces
+    dci = lambda a, b: ("%.3f [%.3f, %.3f]" % diff_ci(a, b)).replace("-", "−")
+    _, lo, hi = mean_ci(last["ppo"])
+    assert goal_verdict(lo, hi, 0.573) == NOT_MET
+    assert f"its return over the last 10,000 steps, {ci(last['ppo'])}, the measure RL Zoo" in flat
+    assert f"`ppo-full`, greedy return, {dci(greedy['N19h4'], greedy['ppo-full'])}" in flat
+    last100k = {a: [window_rates(r, 100_000)[1][-1] for r in fr[a]] for a in ("ppo-full", "random")}
+    assert f"`ppo-full` − random {dci(last100k['ppo-full'], last100k['random'])}, 3 runs" in flat
