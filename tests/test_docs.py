@@ -138,6 +138,14 @@ def test_the_kept_minigrid_run_files_give_the_numbers_environments_md_quotes():
     assert [t for t, ok in reached] == [10_000, 20_000, 20_000, 80_000, 100_000]
     assert [ok for t, ok in reached] == [True, True, True, True, False]
     assert "| 10,000, 20,000, 20,000, 80,000, never |" in text
+    full = runs("minigrid-empty16-100k", "ppo-full")  # the whole grid: every run reaches 0.95
+    reached = [steps_to_success(r, 0.95) for r in full]
+    assert all(ok for t, ok in reached)
+    assert "| never, never, never, never, never | 10,000, 10,000, 10,000, 10,000, 10,000 | " \
+        "10,000, 20,000, 20,000, 80,000, never | " + ", ".join(f"{int(t):,}" for t, ok in reached) \
+        + " |" in text
+    greedy_full = [float(np.mean(r["eval_return"])) for r in full]
+    assert ("| 0.781 [0.239, 1.323] | " + ci(greedy_full) + " |").replace("-", "−") in text
 
 
 FOURROOMS_PPO_RUNS = 4
