@@ -141,11 +141,11 @@ def test_the_kept_minigrid_run_files_give_the_numbers_environments_md_quotes():
     full = runs("minigrid-empty16-100k", "ppo-full")  # the whole grid: every run reaches 0.95
     reached = [steps_to_success(r, 0.95) for r in full]
     assert all(ok for t, ok in reached)
-    assert "| never, never, never, never, never | 10,000, 10,000, 10,000, 10,000, 10,000 | " \
-        "10,000, 20,000, 20,000, 80,000, never | " + ", ".join(f"{int(t):,}" for t, ok in reached) \
-        + " |" in text
-    greedy_full = [float(np.mean(r["eval_return"])) for r in full]
-    assert ("| 0.781 [0.239, 1.323] | " + ci(greedy_full) + " |").replace("-", "−") in text
+    # each beside ppo's cell of the same row, which pins the row to Empty-16x16's table
+    assert "| 10,000, 20,000, 20,000, 80,000, never | " \
+        + ", ".join(f"{int(t):,}" for t, ok in reached) + " |" in text
+    greedy_ppo, greedy_full = ([float(np.mean(r["eval_return"])) for r in rs] for rs in (e16, full))
+    assert f"| {ci(greedy_ppo)} | {ci(greedy_full)} |".replace("-", "−") in text
 
 
 FOURROOMS_PPO_RUNS = 4
@@ -167,6 +167,9 @@ def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verd
 
     def ci(x):
         return ("%.3f [%.3f, %.3f]" % mean_ci(x)).replace("-", "−")
+
+    def dci(a, b):
+        return ("%.3f [%.3f, %.3f]" % diff_ci(a, b)).replace("-", "−")
 
     def runs(d, agent, n, steps):
         got, missing = load_agent_episodes(data / d, agent)
@@ -191,14 +194,13 @@ def test_the_kept_fourrooms_run_files_give_environments_md_s_table_and_goal_verd
     m, lo, hi = mean_ci(greedy["N19h4"])
     assert goal_verdict(lo, hi, 0.573) == NOT_MET
     assert f"a greedy evaluation return of {m:.3f} [{lo:.3f}, {hi:.3f}]" in text
-    assert ("horde − ceiling: %.3f [%.3f, %.3f]" % diff_ci(greedy["N19h4"], greedy["oracle"])
-            ).replace("-", "−") in text
+    assert f"horde − ceiling: {dci(greedy['N19h4'], greedy['oracle'])}" in text
     # PPO's own verdict against RL Zoo's figure, and the comparison of equal information
     flat = " ".join(text.split())  # the bullets' line breaks and indents as single spaces
-    dci = lambda a, b: ("%.3f [%.3f, %.3f]" % diff_ci(a, b)).replace("-", "−")
     _, lo, hi = mean_ci(last["ppo"])
     assert goal_verdict(lo, hi, 0.573) == NOT_MET
     assert f"its return over the last 10,000 steps, {ci(last['ppo'])}, the measure RL Zoo" in flat
     assert f"`ppo-full`, greedy return, {dci(greedy['N19h4'], greedy['ppo-full'])}" in flat
     last100k = {a: [window_rates(r, 100_000)[1][-1] for r in fr[a]] for a in ("ppo-full", "random")}
-    assert f"`ppo-full` − random {dci(last100k['ppo-full'], last100k['random'])}, 3 runs" in flat
+    assert (f"`ppo-full` − random {dci(last100k['ppo-full'], last100k['random'])}, "
+            f"{FOURROOMS_PPO_FULL_RUNS} runs") in flat
